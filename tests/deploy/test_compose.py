@@ -81,7 +81,7 @@ def test_every_container_command_parses(compose_config: dict) -> None:
             try:
                 parser.parse_args(argv)
             except SystemExit as exc:  # argparse reports and exits on a bad command
-                pytest.fail(f"service {name}: `axlewatch {shlex.join(argv)}` does not parse ({exc})")
+                pytest.fail(f"service {name}: `axlewatch {shlex.join(argv)}` does not parse: {exc}")
 
 
 def test_dockerfile_runs_as_non_root_with_a_health_check() -> None:
