@@ -58,6 +58,13 @@ class Settings(BaseSettings):
     processing: Literal["inline", "queue"] = "inline"
     redis_url: str = "redis://127.0.0.1:6379/0"
     db_pool_size: int = Field(default=10, ge=1, le=200)
+    sqlite_busy_timeout_s: float = Field(default=30.0, gt=0, description="SQLite lock wait.")
+
+    # Health hysteresis: raise (and clear) after N consecutive windows, or M of the last K.
+    health_consecutive: int = Field(default=3, ge=1, le=100)
+    health_m: int = Field(default=4, ge=1, le=100)
+    health_k: int = Field(default=6, ge=1, le=100)
+    baseline_windows: int = Field(default=10, ge=1, le=10_000)
 
     @field_validator("database_url")
     @classmethod
@@ -80,6 +87,13 @@ class Settings(BaseSettings):
     def _rates_ordered(self) -> Settings:
         if self.min_sample_rate_hz >= self.max_sample_rate_hz:
             raise ValueError("min_sample_rate_hz must be below max_sample_rate_hz")
+        n, m, k = self.health_consecutive, self.health_m, self.health_k
+        if not (n <= k and m <= k and 2 * m > k and m + n > k):
+            raise ValueError(
+                "health hysteresis needs health_consecutive <= health_k, health_m <= health_k, "
+                "2*health_m > health_k and health_m + health_consecutive > health_k "
+                f"(got N={n}, M={m}, K={k}) so that raising and clearing cannot both hold"
+            )
         return self
 
     @property

@@ -1,0 +1,32 @@
+"""The axlewatch simulator: vehicle–track–bearing dynamics producing axlebox accelerations.
+
+    from simulator import Scenario, load_scenario, Simulation
+    sim = Simulation(load_scenario("healthy-300kmh-fra6"))
+    for window in sim.windows(1.0):
+        ...
+
+Names are imported lazily so that ``import simulator.bearing`` stays light.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+__all__ = ["Scenario", "Simulation", "Window", "list_scenarios", "load_scenario", "save_scenario"]
+
+_SOURCES = {
+    "Scenario": "simulator.scenario",
+    "load_scenario": "simulator.scenario",
+    "save_scenario": "simulator.scenario",
+    "list_scenarios": "simulator.scenario",
+    "Simulation": "simulator.run",
+    "Window": "simulator.run",
+}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _SOURCES:
+        raise AttributeError(f"module 'simulator' has no attribute {name!r}")
+    import importlib
+
+    return getattr(importlib.import_module(_SOURCES[name]), name)

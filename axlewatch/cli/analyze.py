@@ -1,14 +1,269 @@
-"""`axlewatch analyze`: Diagnose a bearing vibration recording (.mat, .npy, .csv, .wav)."""
+"""`axlewatch analyze FILE`: diagnose a bearing vibration recording (.mat, .npy, .csv, .wav).
+
+The file is read with :mod:`backend.detection.recordings`, cut into windows of ``--window``
+seconds (the whole record by default), each window diagnosed with
+:func:`backend.detection.diagnose`, and a report printed (``--json`` for machine output).
+``--plot`` draws the waveform, spectrum and squared envelope spectrum of the window with the
+strongest fault evidence, with the defect frequencies marked.
+"""
 
 from __future__ import annotations
 
 import argparse
+import json
+import math
+import sys
+from collections import Counter
+from typing import Any
 
-from axlewatch.cli.pending import register_pending
+import numpy as np
+
+from backend.detection import (
+    BEARINGS,
+    BearingGeometry,
+    DetectionConfig,
+    DetectionError,
+    Diagnosis,
+    FaultOrders,
+    diagnose,
+    get_bearing,
+    shaft_rate_hz,
+)
+from backend.detection.recordings import load_recording
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``analyze`` subcommand."""
-    register_pending(
-        subparsers, "analyze", 3, "Diagnose a bearing vibration recording (.mat, .npy, .csv, .wav)"
+    parser = subparsers.add_parser(
+        "analyze",
+        help="Diagnose a bearing vibration recording (.mat, .npy, .csv, .wav)",
+        description="Diagnose a bearing vibration recording (.mat, .npy, .csv, .wav): "
+        "envelope analysis with BPFO/BPFI fault indicators, per window.",
+        epilog="Known bearings: " + ", ".join(sorted(BEARINGS)),
     )
+    parser.add_argument("file", help="recording: .mat (v5), .npy, .csv or .wav")
+    parser.add_argument(
+        "--variable", "--column", dest="channel", help="MAT variable (struct.field ok) or column"
+    )
+    parser.add_argument("--fs", type=float, help="sample rate, Hz (read from .wav/.mat if given)")
+    speed = parser.add_mutually_exclusive_group(required=True)
+    speed.add_argument("--shaft-hz", type=float, help="shaft rotation rate, Hz")
+    speed.add_argument("--rpm", type=float, help="shaft speed, rev/min")
+    speed.add_argument("--speed-kmh", type=float, help="train speed, km/h (with --wheel-radius)")
+    parser.add_argument("--wheel-radius", type=float, default=0.46, help="m (default 0.46)")
+    which = parser.add_mutually_exclusive_group()
+    which.add_argument(
+        "--bearing", default="axlebox-trb-130x240", help="catalogue name (default: axlebox TRB)"
+    )
+    which.add_argument(
+        "--geometry",
+        metavar="Z,ROWS,D_MM,DM_MM,ALPHA_DEG",
+        help="elements per row, rows, element and pitch diameter (mm), contact angle (deg)",
+    )
+    which.add_argument(
+        "--orders", metavar="BPFO,BPFI,FTF,BSF", help="defect frequencies as shaft orders"
+    )
+    parser.add_argument("--window", type=float, help="window length, s (default: whole file)")
+    parser.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"), help="fixed Hz")
+    parser.add_argument("--no-prewhiten", action="store_true", help="skip cepstrum prewhitening")
+    parser.add_argument(
+        "--false-alarm",
+        type=float,
+        default=DetectionConfig.false_alarm_probability,
+        help="false-alarm probability per window (default %(default)g)",
+    )
+    parser.add_argument("--json", action="store_true", help="print JSON instead of a report")
+    parser.add_argument("--plot", metavar="FILE.png", help="write waveform, spectrum and SES")
+    parser.set_defaults(run=run)
+
+
+def _bearing(args: argparse.Namespace) -> BearingGeometry | FaultOrders:
+    if args.orders:
+        values = _numbers(args.orders, 4, "--orders")
+        return FaultOrders(*values)
+    if args.geometry:
+        z, rows, d, dm, alpha = _numbers(args.geometry, 5, "--geometry")
+        return BearingGeometry(
+            n_elements=int(z),
+            n_rows=int(rows),
+            element_diameter_m=d / 1000,
+            pitch_diameter_m=dm / 1000,
+            contact_angle_rad=math.radians(alpha),
+        )
+    return get_bearing(args.bearing)
+
+
+def _numbers(text: str, count: int, option: str) -> list[float]:
+    try:
+        values = [float(v) for v in text.split(",")]
+    except ValueError:
+        values = []
+    if len(values) != count:
+        raise DetectionError(f"{option} needs {count} comma-separated numbers, got {text!r}")
+    return values
+
+
+def _shaft_hz(args: argparse.Namespace) -> float:
+    if args.shaft_hz is not None:
+        return float(args.shaft_hz)
+    if args.rpm is not None:
+        return float(args.rpm) / 60
+    return shaft_rate_hz(args.speed_kmh, args.wheel_radius)
+
+
+def run(args: argparse.Namespace, settings: Any) -> int:
+    """Read, window, diagnose, report. Exit code 0, or 2 on bad input."""
+    try:
+        return _analyze(args)
+    except DetectionError as exc:
+        print(f"axlewatch analyze: {exc}", file=sys.stderr)
+        return 2
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    recording = load_recording(args.file, args.channel)
+    fs = args.fs or recording.fs
+    if fs is None:
+        raise DetectionError("the file does not state its sample rate; give --fs")
+    bearing = _bearing(args)
+    shaft = _shaft_hz(args)
+    config = DetectionConfig(
+        band_hz=tuple(args.band) if args.band else None,
+        prewhiten=not args.no_prewhiten,
+        false_alarm_probability=args.false_alarm,
+        warning_probability=max(10 * args.false_alarm, DetectionConfig.warning_probability),
+    )
+    x = recording.signal
+    size = x.size if args.window is None else round(args.window * fs)
+    if size < 1 or size > x.size:
+        raise DetectionError(f"--window must be between 1/fs and the file length {x.size / fs} s")
+    starts = range(0, x.size - size + 1, size)
+    results: list[tuple[float, Diagnosis]] = []
+    show_progress = len(starts) > 20 and sys.stderr.isatty()
+    for k, start in enumerate(starts):
+        results.append((start / fs, diagnose(x[start : start + size], fs, shaft, bearing, config)))
+        if show_progress:
+            print(f"\r{k + 1}/{len(starts)} windows", end="", file=sys.stderr)
+    if show_progress:
+        print(file=sys.stderr)
+    summary = _summary(results)
+    if args.plot:
+        worst = max(results, key=lambda r: _evidence(r[1]))
+        start, d = worst
+        plot_diagnosis(x[int(start * fs) : int(start * fs) + size], d, args.plot, args.file)
+    if args.json:
+        out = {
+            "file": str(args.file),
+            "channel": recording.channel,
+            "window_s": size / fs,
+            "summary": summary,
+            "windows": [{"start_s": s, **d.to_dict()} for s, d in results],
+        }
+        print(json.dumps(out, allow_nan=False))
+    else:
+        print(_report(args.file, recording.channel, fs, shaft, size / fs, results, summary))
+    return 0
+
+
+def _evidence(d: Diagnosis) -> float:
+    return max(d.indicators["bpfo"].margin, d.indicators["bpfi"].margin)
+
+
+def _summary(results: list[tuple[float, Diagnosis]]) -> dict[str, Any]:
+    """Counts per status and fault; the verdict is the fault of most alarms (or none)."""
+    status = Counter(d.status for _, d in results)
+    alarms = Counter(d.fault for _, d in results if d.status == "alarm")
+    verdict = alarms.most_common(1)[0][0] if alarms else "none"
+    return {
+        "windows": len(results),
+        "status": {k: status.get(k, 0) for k in ("ok", "warning", "alarm")},
+        "alarms_by_fault": {k: alarms.get(k, 0) for k in ("outer", "inner")},
+        "verdict": verdict,
+    }
+
+
+def _report(
+    path: str,
+    channel: str,
+    fs: float,
+    shaft: float,
+    window_s: float,
+    results: list[tuple[float, Diagnosis]],
+    summary: dict[str, Any],
+) -> str:
+    first = results[0][1]
+    ff = first.fault_frequencies_hz
+    lines = [
+        f"{path} [{channel}]: fs {fs:g} Hz, shaft {shaft:.3f} Hz, "
+        f"{len(results)} window(s) of {window_s:.3f} s",
+        "defect frequencies: " + ", ".join(f"{k.upper()} {v:.2f} Hz" for k, v in ff.items()),
+        "margin = score / threshold (above 1: exceeded)",
+        f"{'start s':>8} {'status':7} {'fault':5} {'conf':>6} {'BPFO':>6} {'BPFI':>6} "
+        f"{'FTF':>6} {'BSF':>6} {'kurt':>6}  band Hz",
+    ]
+    for start, d in results:
+        m = {k: d.indicators[k].margin for k in ("bpfo", "bpfi", "ftf", "bsf")}
+        lines.append(
+            f"{start:8.2f} {d.status:7} {d.fault:5} {d.confidence:6.3f} {m['bpfo']:6.2f} "
+            f"{m['bpfi']:6.2f} {m['ftf']:6.2f} {m['bsf']:6.2f} {d.features['kurtosis']:6.2f}"
+            f"  {d.band_hz[0]:.0f}-{d.band_hz[1]:.0f} ({d.band_source})"
+        )
+    s = summary["status"]
+    lines.append(
+        f"summary: {s['alarm']} alarm, {s['warning']} warning, {s['ok']} ok; "
+        f"alarms outer {summary['alarms_by_fault']['outer']}, "
+        f"inner {summary['alarms_by_fault']['inner']}; verdict: {summary['verdict']}"
+    )
+    if len(results) == 1:
+        for name in ("bpfo", "bpfi"):
+            ind = first.indicators[name]
+            peaks = ", ".join(
+                f"{p.harmonic}x{p.sideband:+d}: {p.frequency_hz:.1f} Hz {p.peak_to_floor:.1f}"
+                + ("*" if p.shared else "")
+                for p in ind.peaks
+            )
+            lines.append(f"{name.upper()} peaks (peak/floor, * shared): {peaks}")
+    return "\n".join(lines)
+
+
+MARKERS = {"bpfo": "tab:red", "bpfi": "tab:blue", "bsf": "tab:green", "ftf": "tab:purple"}
+
+
+def plot_diagnosis(x: np.ndarray, d: Diagnosis, path: str, title: str) -> None:
+    """Waveform, spectrum and squared envelope spectrum with defect-frequency markers (PNG)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax_t, ax_f, ax_e) = plt.subplots(3, 1, figsize=(10, 9))
+    t = np.arange(x.size) / d.fs
+    ax_t.plot(t, x, lw=0.4, color="k")
+    ax_t.set(xlabel="time (s)", ylabel="acceleration", title=f"{title}: {d.status}, {d.fault}")
+    ax_f.semilogy(d.spectrum.frequency_hz, d.spectrum.amplitude, lw=0.5, color="k")
+    ax_f.axvspan(*d.band_hz, color="orange", alpha=0.25, label=f"band ({d.band_source})")
+    ax_f.set(xlabel="frequency (Hz)", ylabel="amplitude", title="spectrum")
+    ax_f.legend(loc="upper right")
+    ax_e.plot(d.envelope_spectrum.frequency_hz, d.envelope_spectrum.amplitude, lw=0.6, color="k")
+    top = float(d.envelope_spectrum.frequency_hz[-1])
+    for name, colour in MARKERS.items():
+        ind = d.indicators[name]
+        f0 = ind.fundamental_hz
+        for h in range(1, int(top / f0) + 1)[:6]:
+            ax_e.axvline(
+                h * f0,
+                color=colour,
+                ls="--",
+                lw=0.8,
+                label=f"{name.upper()} {f0:.1f} Hz, margin {ind.margin:.2f}" if h == 1 else None,
+            )
+    ax_e.set(
+        xlabel="frequency (Hz)",
+        ylabel="SES amplitude / DC",
+        title=f"squared envelope spectrum, band {d.band_hz[0]:.0f}-{d.band_hz[1]:.0f} Hz",
+        xlim=(0, top),
+    )
+    ax_e.legend(loc="upper right", fontsize=8)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)

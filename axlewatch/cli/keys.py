@@ -1,12 +1,81 @@
-"""`axlewatch keys`: Create, list and revoke API keys."""
+"""`axlewatch keys`: create, list and revoke API keys (stored hashed in the database)."""
 
 from __future__ import annotations
 
 import argparse
+import json
+import sys
 
-from axlewatch.cli.pending import register_pending
+from axlewatch.settings import Settings
+
+ROLES = ("ingest", "read", "admin")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    """Add the ``keys`` subcommand."""
-    register_pending(subparsers, "keys", 6, "Create, list and revoke API keys")
+    """Add the ``keys`` subcommand with ``create``, ``list`` and ``revoke``."""
+    parser = subparsers.add_parser(
+        "keys",
+        help="Create, list and revoke API keys",
+        description=(
+            "Manage the API keys of the backend (in AXLEWATCH_DATABASE_URL). Roles: 'ingest' "
+            "for sensors and the simulator, 'read' for the dashboard, 'admin' for assets and "
+            "alarm acknowledgement. A new key is printed once; only its hash is stored."
+        ),
+    )
+    actions = parser.add_subparsers(dest="keys_action", metavar="ACTION", required=True)
+    create = actions.add_parser("create", help="create a key and print it once")
+    create.add_argument("--role", required=True, choices=ROLES, help="what the key may do")
+    create.add_argument("--name", default="", help="who or what uses the key")
+    create.add_argument("--json", action="store_true", help="print id, name, role and key as JSON")
+    listing = actions.add_parser("list", help="list keys (never the keys themselves)")
+    listing.add_argument("--json", action="store_true", help="print as JSON")
+    revoke = actions.add_parser("revoke", help="revoke a key by its id")
+    revoke.add_argument("key_id", help="the id shown by 'keys list'")
+    parser.set_defaults(run=run)
+
+
+def run(args: argparse.Namespace, settings: Settings) -> int:
+    """Run one keys action on the configured database; 1 if a revoked id is unknown."""
+    from backend.db import make_engine, make_session_factory, transaction
+    from backend.migrate import upgrade_engine
+    from backend.security import create_api_key, list_api_keys, revoke_api_key
+
+    engine = make_engine(settings.resolved_database_url, pool_size=1)
+    try:
+        upgrade_engine(engine)
+        with transaction(make_session_factory(engine)) as session:
+            if args.keys_action == "create":
+                row, key = create_api_key(session, args.role, args.name)
+                if args.json:
+                    print(
+                        json.dumps({"id": row.id, "name": row.name, "role": row.role, "key": key})
+                    )
+                else:
+                    print(key)
+                    print(f"(id {row.id}, role {row.role}; shown only once)", file=sys.stderr)
+                return 0
+            if args.keys_action == "list":
+                rows = [
+                    {
+                        "id": r.id,
+                        "name": r.name,
+                        "role": r.role,
+                        "created_at": r.created_at.isoformat(),
+                        "revoked_at": r.revoked_at.isoformat() if r.revoked_at else None,
+                    }
+                    for r in list_api_keys(session)
+                ]
+                if args.json:
+                    print(json.dumps(rows))
+                else:
+                    for r in rows:
+                        state = f"revoked {r['revoked_at']}" if r["revoked_at"] else "active"
+                        print(f"{r['id']}  {r['role']:<6}  {state:<8}  {r['name']}")
+                return 0
+            if revoke_api_key(session, args.key_id):
+                print(f"revoked {args.key_id}")
+                return 0
+            print(f"axlewatch keys: no active key with id {args.key_id!r}", file=sys.stderr)
+            return 1
+    finally:
+        engine.dispose()

@@ -1,0 +1,53 @@
+"""Alarms: list and filter, read one, acknowledge (admin)."""
+
+from __future__ import annotations
+
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Path, Query
+from pydantic import AwareDatetime
+
+from backend.api.deps import ADMIN, READ, AssetQuery, Sessions
+from backend.db import transaction
+from backend.schemas.health import AckIn, AlarmList, AlarmOut
+from backend.services.alarms import AlarmFilter, acknowledge, alarm_view, get_alarm, list_alarms
+
+router = APIRouter(prefix="/api/v1/alarms", tags=["alarms"])
+AlarmId = Annotated[int, Path(ge=1, le=2**62)]
+
+
+@router.get("", response_model=AlarmList, dependencies=[READ], summary="Alarms, newest first")
+def read_alarms(
+    factory: Sessions,
+    state: Literal["open", "cleared"] | None = None,
+    axlebox_id: AssetQuery = None,
+    train_id: AssetQuery = None,
+    fault: Literal["outer", "inner"] | None = None,
+    acknowledged: bool | None = None,
+    since: AwareDatetime | None = None,
+    until: AwareDatetime | None = None,
+    limit: Annotated[int, Query(ge=1, le=1000)] = 100,
+    offset: Annotated[int, Query(ge=0, le=10_000_000)] = 0,
+) -> dict[str, Any]:
+    where = AlarmFilter(state, axlebox_id, train_id, fault, acknowledged, since, until)
+    with factory() as session:
+        rows, total = list_alarms(session, where, limit, offset)
+        return {"items": [alarm_view(a) for a in rows], "total": total}
+
+
+@router.get("/{alarm_id}", response_model=AlarmOut, dependencies=[READ], summary="One alarm")
+def read_alarm(alarm_id: AlarmId, factory: Sessions) -> dict[str, Any]:
+    with factory() as session:
+        return alarm_view(get_alarm(session, alarm_id))
+
+
+@router.post(
+    "/{alarm_id}/ack",
+    response_model=AlarmOut,
+    dependencies=[ADMIN],
+    summary="Acknowledge an alarm (who and comment; the server sets the time)",
+    responses={409: {"description": "already acknowledged"}},
+)
+def ack_alarm(alarm_id: AlarmId, data: AckIn, factory: Sessions) -> dict[str, Any]:
+    with transaction(factory) as session:
+        return alarm_view(acknowledge(session, alarm_id, data.by, data.comment))

@@ -1,0 +1,143 @@
+"""Window ingestion (JSON or little-endian float32) and window reads."""
+
+from __future__ import annotations
+
+import uuid
+from typing import Annotated, Any, Literal
+
+from fastapi import APIRouter, Path, Request
+from fastapi.concurrency import run_in_threadpool
+from fastapi.responses import JSONResponse, Response
+
+from backend.api.deps import INGEST, READ, AppSettings, Policy, Sessions
+from backend.errors import ApiError
+from backend.schemas.windows import (
+    IngestResult,
+    SamplesOut,
+    WindowDetail,
+    json_body_schema,
+)
+from backend.services.ingestion import (
+    Limits,
+    ingest_window,
+    parse_binary_window,
+    parse_json_window,
+)
+from backend.services.reads import window_detail, window_samples
+
+router = APIRouter(prefix="/api/v1/windows", tags=["windows"])
+WindowPath = Annotated[uuid.UUID, Path(description="the window's UUID")]
+
+BINARY_QUERY = [
+    {"name": name, "in": "query", "required": False, "schema": schema, "description": text}
+    for name, schema, text in (
+        ("window_id", {"type": "string", "format": "uuid"}, "binary only: window UUID"),
+        ("axlebox_id", {"type": "string"}, "binary only: axlebox id"),
+        ("recorded_at", {"type": "string", "format": "date-time"}, "binary only"),
+        ("sample_rate_hz", {"type": "number"}, "binary only"),
+        ("speed_kmh", {"type": "number"}, "binary only: speed, or shaft_hz"),
+        ("shaft_hz", {"type": "number"}, "binary only: shaft rate, or speed_kmh"),
+        ("unit", {"type": "string", "enum": ["m/s2", "g"]}, "binary only (default m/s2)"),
+    )
+]
+
+
+def limits_of(settings: Any) -> Limits:
+    return Limits(
+        max_samples=settings.max_samples,
+        min_sample_rate_hz=settings.min_sample_rate_hz,
+        max_sample_rate_hz=settings.max_sample_rate_hz,
+    )
+
+
+@router.post(
+    "",
+    dependencies=[INGEST],
+    status_code=201,
+    response_model=IngestResult,
+    summary="Ingest one window: diagnose it and store window, diagnosis and spectra",
+    openapi_extra={"requestBody": json_body_schema(), "parameters": BINARY_QUERY},
+    responses={
+        200: {"model": IngestResult, "description": "this window_id was stored before"},
+        404: {"description": "unknown axlebox"},
+        409: {"description": "window_id used before for other content"},
+        413: {"description": "body too large"},
+        415: {"description": "content type neither JSON nor octet-stream"},
+        422: {"description": "invalid window"},
+    },
+)
+async def post_window(
+    request: Request, factory: Sessions, settings: AppSettings, policy: Policy
+) -> JSONResponse:
+    content_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if content_type not in ("application/json", "application/octet-stream"):
+        raise ApiError(
+            415,
+            f"Content-Type must be application/json or application/octet-stream, "
+            f"got {content_type or 'none'!r}",
+        )
+    body = await request.body()
+    limits = limits_of(settings)
+    query = dict(request.query_params)
+
+    def work() -> tuple[dict[str, Any], bool]:
+        if content_type == "application/json":
+            if query:
+                raise ApiError(
+                    422,
+                    "query parameters are for binary windows; put the metadata in the JSON body",
+                    [{"field": f"query.{name}", "message": "not allowed"} for name in query],
+                )
+            data = parse_json_window(body, limits)
+        else:
+            data = parse_binary_window(query, body, limits)
+        return ingest_window(factory, data, policy)
+
+    result, created = await run_in_threadpool(work)
+    payload = IngestResult.model_validate(result).model_dump(mode="json")
+    return JSONResponse(payload, status_code=201 if created else 200)
+
+
+@router.get(
+    "/{window_id}",
+    response_model=WindowDetail,
+    dependencies=[READ],
+    summary="One window's diagnosis with spectrum, envelope spectrum and markers",
+)
+def read_window(window_id: WindowPath, factory: Sessions) -> Any:
+    with factory() as session:
+        return window_detail(session, str(window_id))
+
+
+@router.get(
+    "/{window_id}/samples",
+    dependencies=[READ],
+    summary="Raw samples in m/s² (JSON, or little-endian float32 with format=binary)",
+    response_model=SamplesOut,
+    responses={
+        200: {"content": {"application/octet-stream": {}}},
+        410: {"description": "removed by the retention"},
+    },
+)
+def read_samples(
+    window_id: WindowPath,
+    factory: Sessions,
+    format: Literal["json", "binary"] = "json",
+) -> Any:
+    with factory() as session:
+        window, samples = window_samples(session, str(window_id))
+    if format == "binary":
+        return Response(
+            samples.tobytes(),
+            media_type="application/octet-stream",
+            headers={
+                "X-Axlewatch-Sample-Rate-Hz": repr(window.sample_rate_hz),
+                "X-Axlewatch-Unit": "m/s2",
+            },
+        )
+    return {
+        "window_id": window.id,
+        "sample_rate_hz": window.sample_rate_hz,
+        "unit": "m/s2",
+        "samples": samples.tolist(),
+    }

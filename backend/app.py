@@ -1,0 +1,103 @@
+"""The FastAPI application: ``create_app(settings)``; ``app_from_environment`` for uvicorn."""
+
+from __future__ import annotations
+
+import asyncio
+import contextlib
+import logging
+from collections.abc import AsyncIterator
+
+from fastapi import FastAPI
+from fastapi.concurrency import run_in_threadpool
+
+from axlewatch import __version__
+from axlewatch.logs import setup_logging
+from axlewatch.settings import Settings, load_settings
+from backend.api.middleware import AccessLog, BodySizeLimit
+from backend.api.routes import alarms, axleboxes, fleets, probes, summary, trains, windows
+from backend.db import make_engine, make_session_factory, transaction
+from backend.errors import install_error_handlers
+from backend.services.health import HealthPolicy
+from backend.services.hysteresis import HysteresisPolicy
+from backend.services.ingestion import purge_raw_samples
+
+log = logging.getLogger("axlewatch.backend")
+RETENTION_PERIOD_S = 3600.0
+
+DESCRIPTION = """Condition monitoring of railway axlebox bearings.
+
+Sensors (and the simulator) post windows of axlebox acceleration; each window is diagnosed
+on ingestion and folded into the axlebox's health and alarms. Every route but the health
+checks needs an API key in `X-API-Key` (roles `ingest`, `read`, `admin`).
+See `docs/api.md` for the full contract."""
+
+
+def health_policy_of(settings: Settings) -> HealthPolicy:
+    return HealthPolicy(
+        hysteresis=HysteresisPolicy(
+            n=settings.health_consecutive, m=settings.health_m, k=settings.health_k
+        ),
+        baseline_windows=settings.baseline_windows,
+    )
+
+
+def create_app(settings: Settings) -> FastAPI:
+    """The application on the database of ``settings`` (migrated beforehand)."""
+    engine = make_engine(
+        settings.resolved_database_url, settings.db_pool_size, settings.sqlite_busy_timeout_s
+    )
+    factory = make_session_factory(engine)
+
+    async def purge_periodically() -> None:
+        while True:
+
+            def purge() -> int:
+                with transaction(factory) as session:
+                    return purge_raw_samples(session, settings.raw_retention_days)
+
+            try:
+                removed = await run_in_threadpool(purge)
+                if removed:
+                    log.info("retention: removed raw samples of %d windows", removed)
+            except Exception:
+                log.exception("retention purge failed")
+            await asyncio.sleep(RETENTION_PERIOD_S)
+
+    @contextlib.asynccontextmanager
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        task = asyncio.create_task(purge_periodically())
+        try:
+            yield
+        finally:
+            task.cancel()
+            with contextlib.suppress(asyncio.CancelledError):
+                await task
+            engine.dispose()
+
+    app = FastAPI(
+        title="axlewatch",
+        version=__version__,
+        description=DESCRIPTION,
+        lifespan=lifespan,
+    )
+    app.state.settings = settings
+    app.state.engine = engine
+    app.state.sessions = factory
+    app.state.health_policy = health_policy_of(settings)
+    install_error_handlers(app)
+    for module in (probes, fleets, trains, axleboxes, windows, alarms, summary):
+        app.include_router(module.router)
+    app.include_router(axleboxes.reads)
+    app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)
+    app.add_middleware(AccessLog)
+    return app
+
+
+def app_from_environment() -> FastAPI:
+    """Factory for ``uvicorn --factory``: settings from the ``AXLEWATCH_*`` environment.
+
+    Each uvicorn worker process calls it, so logging is set up here too.
+    """
+    settings = load_settings(env_file=None)
+    setup_logging(settings.log_level)
+    return create_app(settings)

@@ -1,0 +1,301 @@
+"""The decision for one window: ``diagnose(x, fs, shaft_hz, bearing, config) -> Diagnosis``.
+
+Steps (each in its own module): one rfft of the window; cepstrum pre-whitening; the
+demodulation band; the squared envelope spectrum (SES) of that band; the BPFO/BPFI/FTF/BSF
+indicators with thresholds from the no-fault statistics; time features of the raw and the
+band-passed window; the decision.
+
+The band is ``config.band_hz`` if set. Otherwise the candidates are the
+``config.kurtogram_bands`` bands of highest kurtosis in the fast kurtogram (at least
+``min_band_factor`` times the highest tested frequency wide, above that frequency) and the
+wide band from that frequency to Nyquist; the band whose BPFO or BPFI evidence is
+strongest is kept, and every threshold is Bonferroni-corrected for the number of bands
+tried.
+
+Status: ``alarm`` when the BPFO or BPFI indicator exceeds its alarm threshold, i.e. noise alone
+would score as high with probability below ``config.false_alarm_probability``; ``warning``
+when it exceeds only the looser threshold of ``config.warning_probability``; ``ok`` otherwise.
+The fault is the one of the two with the smaller corrected p-value (``none`` when ``ok``).
+Confidence is 1 - p of the reported fault; for ``ok`` it is the smallest corrected p of the
+two, i.e. how ordinary the window looks under the no-fault hypothesis.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, fields, is_dataclass
+from typing import Any, Literal
+
+import numpy as np
+import scipy.fft as sfft
+
+from backend.detection.config import DetectionConfig
+from backend.detection.envelope import (
+    band_bins,
+    band_pass,
+    squared_envelope_spectra,
+    whiten,
+)
+from backend.detection.errors import DetectionError
+from backend.detection.features import time_features
+from backend.detection.indicators import (
+    Indicator,
+    LineFamily,
+    build_indicators,
+    evaluate,
+    scan,
+)
+from backend.detection.kinematics import BearingGeometry, FaultOrders
+from backend.detection.kurtogram import fast_kurtogram
+
+MIN_SAMPLES = 256
+DECISION_FAULTS = {"bpfo": "outer", "bpfi": "inner"}
+
+
+@dataclass(frozen=True)
+class Spectrum:
+    """A down-sampled spectrum for storage and plots (peak-preserving: max per group)."""
+
+    frequency_hz: np.ndarray
+    amplitude: np.ndarray
+
+    def to_dict(self) -> dict[str, list[float]]:
+        """JSON-safe lists."""
+        return {
+            "frequency_hz": [float(v) for v in self.frequency_hz],
+            "amplitude": [float(v) for v in self.amplitude],
+        }
+
+
+def downsample(frequency_hz: np.ndarray, amplitude: np.ndarray, n_points: int) -> Spectrum:
+    """At most ``n_points`` points: the largest amplitude of each group of consecutive bins,
+    at that bin's frequency, so peaks keep their height and position."""
+    group = max(1, math.ceil(amplitude.size / n_points))
+    n_groups = amplitude.size // group
+    if n_groups == 0:
+        return Spectrum(frequency_hz.copy(), amplitude.copy())
+    blocks = amplitude[: n_groups * group].reshape(n_groups, group)
+    idx = np.argmax(blocks, axis=1) + np.arange(n_groups) * group
+    return Spectrum(frequency_hz[idx].copy(), amplitude[idx].copy())
+
+
+@dataclass
+class Diagnosis:
+    """What ``diagnose`` found in one window (see the module docstring for the decision)."""
+
+    status: Literal["ok", "warning", "alarm"]
+    fault: Literal["none", "outer", "inner"]
+    confidence: float
+    indicators: dict[str, Indicator]
+    features: dict[str, float]
+    band_hz: tuple[float, float]
+    band_source: Literal["fixed", "kurtogram", "wide"]
+    band_kurtosis: float
+    fault_frequencies_hz: dict[str, float]
+    spectrum: Spectrum
+    envelope_spectrum: Spectrum
+    fs: float
+    n_samples: int
+    config: DetectionConfig = field(default_factory=DetectionConfig)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-safe builtins only (dict, list, str, float, int, bool, None; no NaN)."""
+        return _plain(self)
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, DetectionConfig):
+        return value.to_dict()
+    if isinstance(value, Spectrum):
+        return value.to_dict()
+    if is_dataclass(value) and not isinstance(value, type):
+        return {f.name: _plain(getattr(value, f.name)) for f in fields(value)}
+    if isinstance(value, dict):
+        return {str(k): _plain(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        v = float(value)
+        return v if math.isfinite(v) else None
+    return value
+
+
+def _validate(
+    x: Any, fs: float, shaft_hz: float, bearing: Any, config: DetectionConfig
+) -> tuple[np.ndarray, FaultOrders]:
+    if not isinstance(bearing, BearingGeometry | FaultOrders):
+        raise DetectionError(
+            f"bearing must be a BearingGeometry or FaultOrders, got {type(bearing).__name__}"
+        )
+    for name, value in (("sample rate fs", fs), ("shaft rate", shaft_hz)):
+        if not isinstance(value, int | float | np.number) or not (
+            math.isfinite(value) and value > 0
+        ):
+            raise DetectionError(f"{name} must be a positive finite number of Hz, got {value!r}")
+    try:
+        signal = np.asarray(x, dtype=float)
+    except (TypeError, ValueError) as exc:
+        raise DetectionError(f"the window must be an array of numbers: {exc}") from exc
+    if signal.ndim == 2 and 1 in signal.shape:
+        signal = signal.ravel()
+    if signal.ndim != 1:
+        raise DetectionError(f"the window must be one-dimensional, got shape {signal.shape}")
+    if signal.size == 0:
+        raise DetectionError("the window is empty")
+    if not np.all(np.isfinite(signal)):
+        bad = int(np.count_nonzero(~np.isfinite(signal)))
+        raise DetectionError(f"the window holds {bad} NaN or infinite sample(s)")
+    revolutions = signal.size / fs * shaft_hz
+    needed = max(MIN_SAMPLES, math.ceil(config.min_revolutions * fs / shaft_hz))
+    if signal.size < needed:
+        raise DetectionError(
+            f"the window is too short: {signal.size} samples ({revolutions:.2f} shaft "
+            f"revolutions); at least {needed} samples ({config.min_revolutions:g} revolutions "
+            f"and {MIN_SAMPLES} samples) are needed"
+        )
+    orders = bearing.orders()
+    nyquist = fs / 2
+    too_high = {
+        k: v for k, v in orders.frequencies_hz(shaft_hz).items() if k != "shaft" and v >= nyquist
+    }
+    if too_high:
+        names = ", ".join(f"{k.upper()} {v:.1f} Hz" for k, v in too_high.items())
+        raise DetectionError(
+            f"fault frequencies above the Nyquist frequency {nyquist:g} Hz: {names}; "
+            "check the sample rate and the shaft rate"
+        )
+    if config.band_hz is not None and config.band_hz[1] > nyquist:
+        raise DetectionError(
+            f"band_hz {config.band_hz} reaches above the Nyquist frequency {nyquist:g} Hz"
+        )
+    return signal, orders
+
+
+def highest_tested_hz(orders: FaultOrders, shaft_hz: float, n_harmonics: int) -> float:
+    """Highest frequency the BPFO/BPFI tests look at: last BPFI harmonic plus a shaft sideband."""
+    return n_harmonics * max(orders.bpfo, orders.bpfi + 1 / n_harmonics) * shaft_hz
+
+
+def diagnose(
+    x: Any,
+    fs: float,
+    shaft_hz: float,
+    bearing: BearingGeometry | FaultOrders,
+    config: DetectionConfig | None = None,
+) -> Diagnosis:
+    """Diagnose one window ``x`` (any unit, e.g. m/s^2) sampled at ``fs`` Hz, shaft at ``shaft_hz``.
+
+    Features are those of the window with its mean removed. Raises DetectionError for empty,
+    too short (fewer than ``config.min_revolutions`` shaft revolutions) or non-finite windows,
+    non-positive rates, and defect frequencies at or above the Nyquist frequency.
+    """
+    config = config or DetectionConfig()
+    signal, orders = _validate(x, fs, shaft_hz, bearing, config)
+    fs, shaft_hz = float(fs), float(shaft_hz)
+    n = signal.size
+    duration = n / fs
+    signal = signal - signal.mean()
+    spectrum = sfft.rfft(signal)
+    magnitude = np.abs(spectrum)
+    envelope_input = whiten(spectrum, magnitude) if config.prewhiten else spectrum
+
+    f_top = highest_tested_hz(orders, shaft_hz, config.n_harmonics)
+    candidates = _candidate_bands(envelope_input, fs, n, f_top, config)
+    bins = [band_bins(band, n, fs) for band, _, _ in candidates]
+    ses_top_hz = 1.25 * f_top + shaft_hz
+    ses = squared_envelope_spectra(envelope_input, bins, duration, 1.3 * ses_top_hz)
+    evidence = scan(
+        ses, _families(orders, shaft_hz, config.n_harmonics), shaft_hz, config.slip_fraction
+    )
+    evaluation = evaluate(evidence, competitors={"bpfo": "bpfi", "bpfi": "bpfo"})
+    decision = evaluation.log_p()[:, : len(DECISION_FAULTS)].min(axis=1)
+    chosen = int(np.argmin(decision))
+    n_tests = len(DECISION_FAULTS) * len(candidates)
+    indicators = build_indicators(
+        evidence,
+        evaluation,
+        chosen,
+        config.false_alarm_probability,
+        config.warning_probability,
+        n_tests,
+    )
+    k1, k2 = bins[chosen]
+    _, source, band_kurtosis = candidates[chosen]
+    status, fault, confidence = _decide(indicators)
+
+    features = time_features(signal)
+    features.update(time_features(band_pass(spectrum, k1, k2, n), prefix="band_"))
+
+    amplitude = magnitude * (2.0 / n)
+    freqs = np.arange(amplitude.size) * (fs / n)
+    length = min(int(ses.lengths[chosen]), int(np.searchsorted(ses.frequency_hz, ses_top_hz)))
+    dc = float(ses.dc[chosen])
+    ses_amplitude = np.sqrt(ses.power[chosen, :length]) / dc if dc > 0 else np.zeros(length)
+    return Diagnosis(
+        status=status,
+        fault=fault,
+        confidence=confidence,
+        indicators=indicators,
+        features=features,
+        band_hz=(k1 * fs / n, k2 * fs / n),
+        band_source=source,
+        band_kurtosis=band_kurtosis,
+        fault_frequencies_hz=orders.frequencies_hz(shaft_hz),
+        spectrum=downsample(freqs, amplitude, config.spectrum_points),
+        envelope_spectrum=downsample(
+            ses.frequency_hz[:length], ses_amplitude, config.spectrum_points
+        ),
+        fs=fs,
+        n_samples=n,
+        config=config,
+    )
+
+
+def _candidate_bands(
+    envelope_input: np.ndarray, fs: float, n: int, f_top: float, config: DetectionConfig
+) -> list[tuple[tuple[float, float], str, float]]:
+    """(band, source, kurtosis) of the demodulation bands to try, as ``diagnose`` describes."""
+    if config.band_hz is not None:
+        return [(config.band_hz, "fixed", math.nan)]
+    wide = ((min(f_top, fs / 4), fs / 2), "wide", math.nan)
+    kurtogram = fast_kurtogram(
+        envelope_input,
+        fs,
+        n,
+        min_width_hz=config.min_band_factor * f_top,
+        min_low_hz=f_top,
+        max_level=config.max_kurtogram_level,
+    )
+    if kurtogram is None:
+        return [wide]
+    ranked = kurtogram.ranked[: config.kurtogram_bands]
+    return [(band, "kurtogram", kurt) for _, band, kurt in ranked] + [wide]
+
+
+def _families(orders: FaultOrders, shaft_hz: float, n_harmonics: int) -> list[LineFamily]:
+    """Lines tested: harmonics of BPFO, FTF, BSF (to 2H: ball faults show 2 x BSF) and of
+    BPFI with its +- shaft-rate sidebands."""
+    h = tuple(range(1, n_harmonics + 1))
+    return [
+        LineFamily("bpfo", orders.bpfo * shaft_hz, h, (0,)),
+        LineFamily("bpfi", orders.bpfi * shaft_hz, h, (-1, 0, 1)),
+        LineFamily("ftf", orders.ftf * shaft_hz, h, (0,)),
+        LineFamily("bsf", orders.bsf * shaft_hz, tuple(range(1, 2 * len(h) + 1)), (0,)),
+    ]
+
+
+def _decide(
+    indicators: dict[str, Indicator],
+) -> tuple[Literal["ok", "warning", "alarm"], Literal["none", "outer", "inner"], float]:
+    name = min(DECISION_FAULTS, key=lambda k: indicators[k].p_value)
+    best = indicators[name]
+    fault: Literal["outer", "inner"] = "outer" if name == "bpfo" else "inner"
+    if best.score > best.threshold:
+        return "alarm", fault, 1.0 - best.p_value
+    if best.score > best.warning_threshold:
+        return "warning", fault, 1.0 - best.p_value
+    return "ok", "none", best.p_value

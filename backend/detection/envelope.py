@@ -1,0 +1,101 @@
+"""Pre-whitening, band selection in the frequency domain and the squared envelope spectrum.
+
+Everything works on the one-sided spectrum ``X = rfft(x)`` of an N-sample window, so one
+forward FFT of the window serves every step:
+
+- cepstrum pre-whitening (Sawalhi & Randall 2007; Borghesani et al., MSSP 36 (2013) 370-384):
+  setting the real cepstrum to zero except at quefrency 0 is the same as X_w = X / |X|; the
+  whitened signal keeps the phase, hence the impulses, and loses every discrete line;
+- the analytic band-pass signal of band [f1, f2): keep bins k1..k2 of X, shift them to
+  baseband and invert with an FFT of length M (see ``squared_envelope_spectra``), giving
+  the complex envelope z sampled at M / T (T = N / fs, the window length);
+- the squared envelope spectrum SES(alpha) = |FFT(|z|^2 - mean |z|^2)|^2 at alpha = j / T
+  (Randall & Antoni, MSSP 25 (2011) 485-520, section 3.3). No window: bins are then
+  uncorrelated for stationary noise, which the statistical threshold relies on. The
+  envelope FFTs run in single precision (ample for a spectrum read against its local floor).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.fft as sfft
+
+
+def whiten(spectrum: np.ndarray, magnitude: np.ndarray | None = None) -> np.ndarray:
+    """Cepstrum pre-whitening X / |X| of a one-sided spectrum (zero bins stay zero, DC -> 0);
+    ``magnitude`` is |X| if already at hand."""
+    magnitude = np.abs(spectrum) if magnitude is None else magnitude.copy()
+    magnitude[magnitude == 0] = np.inf
+    out = spectrum / magnitude
+    out[0] = 0
+    return out
+
+
+def band_bins(band_hz: tuple[float, float], n_samples: int, fs: float) -> tuple[int, int]:
+    """Bin range [k1, k2) of an ``n_samples``-point rfft covering ``band_hz`` (Hz), DC excluded."""
+    df = fs / n_samples
+    top = n_samples // 2
+    k1 = max(1, int(np.ceil(band_hz[0] / df)))
+    k2 = min(top, int(np.floor(band_hz[1] / df)) + 1)
+    return k1, max(k2, k1 + 1)
+
+
+def band_pass(spectrum: np.ndarray, k1: int, k2: int, n_samples: int) -> np.ndarray:
+    """Real band-passed signal: inverse rfft of the spectrum with bins outside [k1, k2) zeroed."""
+    masked = np.zeros(spectrum.size, dtype=np.complex64)
+    masked[k1:k2] = spectrum[k1:k2]
+    return sfft.irfft(masked, n_samples, overwrite_x=True)
+
+
+@dataclass(frozen=True)
+class EnvelopeSpectra:
+    """Squared envelope spectra of B bands of one window, on one frequency grid (step 1/T).
+
+    ``power[b, j] = |sum_n (|z_n|^2 - mean) exp(-2 pi i j n / M)|^2`` for j < ``lengths[b]``
+    and +inf beyond (a band of width W has no SES above W); ``dc[b]`` is mean |z|^2 times M,
+    so ``sqrt(power) / dc`` is the SES amplitude relative to its DC value.
+    """
+
+    frequency_hz: np.ndarray
+    power: np.ndarray
+    lengths: np.ndarray
+    dc: np.ndarray
+
+
+def squared_envelope_spectra(
+    spectrum: np.ndarray, bands: list[tuple[int, int]], duration_s: float, top_hz: float
+) -> EnvelopeSpectra:
+    """SES of each band [k1, k2) of the one-sided spectrum of a ``duration_s`` s window, exact
+    from 0 to ``top_hz`` (or to the band width if narrower).
+
+    |z|^2 has spectral support |alpha| < W (W = k2 - k1 bins); sampling it at M >= W + A
+    points per window leaves alpha <= A free of aliases, so M = W + A + 1 (rounded up to a
+    fast FFT length) with A = min(W, top_hz * T) suffices. Bands of equal width share one
+    batched FFT.
+    """
+    size = math.ceil(top_hz * duration_s) + 1
+    power = np.full((len(bands), size), np.inf)
+    lengths = np.zeros(len(bands), dtype=int)
+    dc = np.zeros(len(bands))
+    widths = [k2 - k1 for k1, k2 in bands]
+    for width in sorted(set(widths)):
+        rows = [b for b, w in enumerate(widths) if w == width]
+        top = min(width, size - 1)
+        m = sfft.next_fast_len(width + top + 1)
+        shifted = np.zeros((len(rows), m), dtype=np.complex64)
+        for r, b in enumerate(rows):
+            shifted[r, :width] = spectrum[bands[b][0] : bands[b][1]]
+        z = sfft.ifft(shifted, axis=1, overwrite_x=True)
+        squared = z.real * z.real + z.imag * z.imag
+        mean = squared.mean(axis=1, dtype=float)
+        squared -= mean[:, None].astype(squared.dtype)
+        ses = sfft.rfft(squared, axis=1, overwrite_x=True)[:, : top + 1]
+        power[rows, : top + 1] = ses.real * ses.real + ses.imag * ses.imag
+        lengths[rows] = top + 1
+        dc[rows] = mean * m
+    return EnvelopeSpectra(
+        frequency_hz=np.arange(size) / duration_s, power=power, lengths=lengths, dc=dc
+    )

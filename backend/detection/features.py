@@ -1,0 +1,43 @@
+"""Time-domain condition indicators of one window."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+FEATURE_NAMES = ("rms", "peak", "peak_to_peak", "crest_factor", "kurtosis", "skewness")
+
+
+def time_features(x: np.ndarray, prefix: str = "") -> dict[str, float]:
+    """RMS, peak, peak-to-peak, crest factor, kurtosis and skewness of ``x`` (in x's units).
+
+    rms = sqrt(mean(x^2)); peak = max|x|; crest factor = peak / rms;
+    kurtosis = m4 / m2^2 (3 for a Gaussian, not the excess); skewness = m3 / m2^1.5,
+    with m_k the k-th central moment. A constant window gives kurtosis 3 and skewness 0.
+    """
+    # einsum, not np.dot: no temporaries, and no BLAS threads that stall on a busy machine
+    x = np.asarray(x, dtype=float)
+    hi = float(x.max())
+    lo = float(x.min())
+    mean = float(x.mean())
+    c = x - mean
+    m2 = float(np.einsum("i,i->", c, c)) / x.size
+    rms = math.sqrt(m2 + mean * mean)
+    if m2 > 0:
+        m3 = float(np.einsum("i,i,i->", c, c, c)) / x.size
+        c *= c
+        m4 = float(np.einsum("i,i->", c, c)) / x.size
+        kurtosis, skewness = m4 / (m2 * m2), m3 / m2**1.5
+    else:
+        kurtosis, skewness = 3.0, 0.0
+    peak = max(hi, -lo)
+    values = {
+        "rms": rms,
+        "peak": peak,
+        "peak_to_peak": hi - lo,
+        "crest_factor": peak / rms if rms > 0 else 0.0,
+        "kurtosis": kurtosis,
+        "skewness": skewness,
+    }
+    return {prefix + name: value for name, value in values.items()}

@@ -1,0 +1,27 @@
+"""ORM models of the backend (SQLAlchemy 2 typed mappings); importing this registers them all."""
+
+from backend.models.assets import Axlebox, BearingInstallation, Bogie, Car, Fleet, Train, Wheelset
+from backend.models.base import Base, utc_now
+from backend.models.health import Alarm, AxleboxHealth, Baseline
+from backend.models.keys import ApiKey
+from backend.models.windows import DiagnosisRecord, Window, WindowSamples, WindowSpectra
+
+__all__ = [
+    "Alarm",
+    "ApiKey",
+    "Axlebox",
+    "AxleboxHealth",
+    "Base",
+    "Baseline",
+    "BearingInstallation",
+    "Bogie",
+    "Car",
+    "DiagnosisRecord",
+    "Fleet",
+    "Train",
+    "Wheelset",
+    "Window",
+    "WindowSamples",
+    "WindowSpectra",
+    "utc_now",
+]

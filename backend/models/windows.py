@@ -1,0 +1,76 @@
+"""Ingested windows, their raw samples, diagnosis and down-sampled spectra."""
+
+from __future__ import annotations
+
+from datetime import datetime
+from typing import Any
+
+from sqlalchemy import JSON, Float, ForeignKey, Index, Integer, LargeBinary, String
+from sqlalchemy.orm import Mapped, mapped_column
+
+from backend.models.base import Base, UTCDateTime, utc_now
+
+
+class Window(Base):
+    """One window of axlebox acceleration; ``id`` is the client-generated UUID."""
+
+    __tablename__ = "windows"
+    __table_args__ = (Index("ix_windows_axlebox_time", "axlebox_id", "recorded_at", "id"),)
+
+    id: Mapped[str] = mapped_column(String(36), primary_key=True)
+    axlebox_id: Mapped[str] = mapped_column(ForeignKey("axleboxes.id", ondelete="CASCADE"))
+    bearing_id: Mapped[int] = mapped_column(
+        ForeignKey("bearing_installations.id", ondelete="CASCADE"), index=True
+    )
+    recorded_at: Mapped[datetime] = mapped_column(UTCDateTime())
+    received_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utc_now)
+    sample_rate_hz: Mapped[float] = mapped_column(Float)
+    n_samples: Mapped[int] = mapped_column(Integer)
+    speed_kmh: Mapped[float | None] = mapped_column(Float)
+    shaft_hz: Mapped[float] = mapped_column(Float)
+    unit_received: Mapped[str] = mapped_column(String(8))
+    samples_sha256: Mapped[str] = mapped_column(String(64))
+
+
+class WindowSamples(Base):
+    """Raw samples of a window in m/s², float32 byte-shuffled and zlib-compressed."""
+
+    __tablename__ = "window_samples"
+
+    window_id: Mapped[str] = mapped_column(
+        ForeignKey("windows.id", ondelete="CASCADE"), primary_key=True
+    )
+    data: Mapped[bytes] = mapped_column(LargeBinary)
+
+
+class DiagnosisRecord(Base):
+    """The detection result of one window."""
+
+    __tablename__ = "diagnoses"
+
+    window_id: Mapped[str] = mapped_column(
+        ForeignKey("windows.id", ondelete="CASCADE"), primary_key=True
+    )
+    status: Mapped[str] = mapped_column(String(8))
+    fault: Mapped[str] = mapped_column(String(8))
+    confidence: Mapped[float] = mapped_column(Float)
+    band_low_hz: Mapped[float] = mapped_column(Float)
+    band_high_hz: Mapped[float] = mapped_column(Float)
+    indicators: Mapped[dict[str, Any]] = mapped_column(JSON)
+    features: Mapped[dict[str, float]] = mapped_column(JSON)
+    fault_frequencies_hz: Mapped[dict[str, float]] = mapped_column(JSON)
+    created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utc_now)
+
+
+class WindowSpectra(Base):
+    """Down-sampled spectrum and squared-envelope spectrum (float32, compressed)."""
+
+    __tablename__ = "window_spectra"
+
+    window_id: Mapped[str] = mapped_column(
+        ForeignKey("windows.id", ondelete="CASCADE"), primary_key=True
+    )
+    spectrum_hz: Mapped[bytes] = mapped_column(LargeBinary)
+    spectrum_amplitude: Mapped[bytes] = mapped_column(LargeBinary)
+    envelope_hz: Mapped[bytes] = mapped_column(LargeBinary)
+    envelope_amplitude: Mapped[bytes] = mapped_column(LargeBinary)

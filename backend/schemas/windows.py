@@ -1,0 +1,151 @@
+"""Request and response models of window ingestion and window reads."""
+
+from __future__ import annotations
+
+import uuid
+from datetime import datetime
+from typing import Any, Literal
+
+from pydantic import AwareDatetime, BaseModel, ConfigDict, Field, model_validator
+
+from backend.schemas.assets import AssetId
+
+Unit = Literal["m/s2", "g"]
+Status = Literal["ok", "warning", "alarm"]
+Fault = Literal["none", "outer", "inner"]
+
+
+class WindowMeta(BaseModel):
+    """Everything about a window but its samples (JSON body fields or binary query)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    window_id: uuid.UUID = Field(description="client-generated UUID, the idempotency key")
+    axlebox_id: AssetId
+    recorded_at: AwareDatetime = Field(description="start of the window, with a time zone")
+    sample_rate_hz: float = Field(gt=0, description="samples per second")
+    speed_kmh: float | None = Field(default=None, gt=0, le=500, description="train speed")
+    shaft_hz: float | None = Field(default=None, gt=0, le=200, description="axle rotation rate")
+    unit: Unit = Field(default="m/s2", description="unit of the samples")
+
+    @model_validator(mode="after")
+    def _one_speed(self) -> WindowMeta:
+        if (self.speed_kmh is None) == (self.shaft_hz is None):
+            raise ValueError("give exactly one of speed_kmh and shaft_hz")
+        return self
+
+
+WINDOW_EXAMPLE = {
+    "window_id": "5f0c1b8e-3a52-4c1e-9f0e-2b8c3d4e5f60",
+    "axlebox_id": "T01-C1-B1-A1-L",
+    "recorded_at": "2026-12-12T06:00:00Z",
+    "sample_rate_hz": 25600,
+    "speed_kmh": 300.0,
+    "unit": "m/s2",
+    "samples": [0.01, -0.02, 0.03],
+}
+
+
+class WindowIn(WindowMeta):
+    """One window as JSON."""
+
+    model_config = ConfigDict(extra="forbid", json_schema_extra={"examples": [WINDOW_EXAMPLE]})
+
+    samples: list[float] = Field(description="acceleration samples in `unit`")
+
+
+class IngestResult(BaseModel):
+    window_id: str
+    axlebox_id: str
+    recorded_at: datetime
+    status: Status
+    fault: Fault
+    confidence: float
+    health: Status
+    open_alarm_ids: list[int]
+
+
+class Spectrum(BaseModel):
+    frequency_hz: list[float]
+    amplitude: list[float]
+
+
+class Marker(BaseModel):
+    name: str
+    harmonic: int
+    frequency_hz: float
+
+
+class IndicatorOut(BaseModel):
+    frequency_hz: float
+    score: float
+    threshold: float
+    margin: float
+    exceeded: bool
+
+
+class DiagnosisOut(BaseModel):
+    status: Status
+    fault: Fault
+    confidence: float
+    band_hz: tuple[float, float]
+    indicators: dict[str, IndicatorOut]
+    features: dict[str, float]
+    fault_frequencies_hz: dict[str, float]
+
+
+class WindowDetail(BaseModel):
+    window_id: str
+    axlebox_id: str
+    bearing_id: int
+    recorded_at: datetime
+    received_at: datetime
+    sample_rate_hz: float
+    n_samples: int
+    duration_s: float
+    speed_kmh: float | None
+    shaft_hz: float
+    unit_received: Unit
+    raw_available: bool
+    diagnosis: DiagnosisOut
+    spectrum: Spectrum
+    envelope_spectrum: Spectrum
+    markers: list[Marker]
+
+
+class SamplesOut(BaseModel):
+    window_id: str
+    sample_rate_hz: float
+    unit: Literal["m/s2"]
+    samples: list[float]
+
+
+class WindowSummary(BaseModel):
+    window_id: str
+    recorded_at: datetime
+    status: Status
+    fault: Fault
+    confidence: float
+    speed_kmh: float | None
+
+
+class WindowList(BaseModel):
+    items: list[WindowSummary]
+    next_cursor: str | None
+
+
+def json_body_schema() -> dict[str, Any]:
+    """OpenAPI request body of ``POST /windows``: JSON or little-endian float32."""
+    return {
+        "required": True,
+        "content": {
+            "application/json": {
+                "schema": WindowIn.model_json_schema(),
+                "example": WINDOW_EXAMPLE,
+            },
+            "application/octet-stream": {
+                "schema": {"type": "string", "format": "binary"},
+                "description": "samples as little-endian float32; metadata in the query",
+            },
+        },
+    }

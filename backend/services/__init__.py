@@ -1,0 +1,1 @@
+"""Backend services: ingestion, health and alarms, baselines, reads; no HTTP in here."""

@@ -1,0 +1,165 @@
+"""Health of an axlebox after each diagnosed window: baseline learning, alarms, state.
+
+Every diagnosed window votes: for each fault type, "in alarm with this fault"; for the
+warning, "at warning or above". :mod:`backend.services.hysteresis` turns the votes of the
+current bearing's newest windows into raised/cleared alarms and an active/inactive warning.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+from sqlalchemy import select
+from sqlalchemy.orm import Session
+
+from backend.models import (
+    Alarm,
+    Axlebox,
+    AxleboxHealth,
+    Baseline,
+    DiagnosisRecord,
+    Window,
+    utc_now,
+)
+from backend.services.baseline import update_statistics
+from backend.services.hysteresis import HysteresisPolicy, next_active
+
+FAULT_TYPES = ("outer", "inner")
+LEVEL = {"ok": 0, "warning": 1, "alarm": 2}
+
+
+@dataclass(frozen=True)
+class HealthPolicy:
+    """Hysteresis of alarms and warnings, and the size of the baseline."""
+
+    hysteresis: HysteresisPolicy = field(default_factory=HysteresisPolicy)
+    baseline_windows: int = 10
+
+
+def scores_of(indicators: dict[str, Any]) -> dict[str, float]:
+    """Indicator name -> score."""
+    return {name: float(ind["score"]) for name, ind in indicators.items()}
+
+
+def _evidence(record: DiagnosisRecord) -> dict[str, Any]:
+    scores = scores_of(record.indicators)
+    return {
+        "status": record.status,
+        "confidence": record.confidence,
+        "indicators": record.indicators,
+        "max_score": max(scores.values(), default=0.0),
+    }
+
+
+def _update_baseline(session: Session, window: Window, record: DiagnosisRecord, target: int):
+    if record.status != "ok":
+        return
+    baseline = session.get(Baseline, window.bearing_id)
+    if baseline is None or baseline.n_windows >= target:
+        return
+    baseline.statistics = update_statistics(
+        baseline.statistics, baseline.n_windows, record.features, scores_of(record.indicators)
+    )
+    baseline.n_windows += 1
+
+
+def _recent_votes(session: Session, window: Window, k: int) -> list[tuple[str, str, str]]:
+    """(window id, status, fault) of the bearing's newest ``k`` diagnosed windows."""
+    rows = session.execute(
+        select(Window.id, DiagnosisRecord.status, DiagnosisRecord.fault)
+        .join(DiagnosisRecord, DiagnosisRecord.window_id == Window.id)
+        .where(Window.axlebox_id == window.axlebox_id, Window.bearing_id == window.bearing_id)
+        .order_by(Window.recorded_at.desc(), Window.id.desc())
+        .limit(k)
+    ).all()
+    return [(r[0], r[1], r[2]) for r in rows]
+
+
+def _next_alarm(
+    session: Session,
+    alarm: Alarm | None,
+    fault: str,
+    votes: list[tuple[str, str, str]],
+    window: Window,
+    record: DiagnosisRecord,
+    policy: HysteresisPolicy,
+) -> Alarm | None:
+    """The open alarm of ``fault`` after this window: raised, updated, kept, or None (cleared)."""
+    exceeded = [status == "alarm" and f == fault for _, status, f in votes]
+    active = next_active(exceeded, alarm is not None, policy)
+    now = utc_now()
+    if alarm is None and active:
+        exceeding = [wid for (wid, _, _), e in zip(votes, exceeded, strict=True) if e]
+        train_id = session.scalar(select(Axlebox.train_id).where(Axlebox.id == window.axlebox_id))
+        alarm = Alarm(
+            axlebox_id=window.axlebox_id,
+            train_id=train_id,
+            fault=fault,
+            state="open",
+            raised_at=now,
+            first_window_id=exceeding[-1],
+            last_window_id=exceeding[0],
+            n_windows=len(exceeding),
+            evidence=_evidence(record),
+        )
+        session.add(alarm)
+    elif alarm is not None and not active:
+        alarm.state, alarm.cleared_at, alarm.clear_reason = "cleared", now, "recovered"
+        return None
+    elif alarm is not None and record.status == "alarm" and record.fault == fault:
+        alarm.last_window_id = window.id
+        alarm.n_windows += 1
+        evidence = _evidence(record)
+        evidence["max_score"] = max(evidence["max_score"], alarm.evidence.get("max_score", 0.0))
+        alarm.evidence = evidence
+    return alarm
+
+
+def update_health(
+    session: Session, window: Window, record: DiagnosisRecord, policy: HealthPolicy
+) -> AxleboxHealth:
+    """Fold one newly stored diagnosis into baseline, alarms and health state."""
+    health = session.scalar(
+        select(AxleboxHealth).where(AxleboxHealth.axlebox_id == window.axlebox_id).with_for_update()
+    )
+    assert health is not None
+    _update_baseline(session, window, record, policy.baseline_windows)
+    votes = _recent_votes(session, window, policy.hysteresis.k)
+    open_alarms = {
+        a.fault: a
+        for a in session.scalars(
+            select(Alarm).where(Alarm.axlebox_id == window.axlebox_id, Alarm.state == "open")
+        )
+    }
+    for fault in FAULT_TYPES:
+        alarm = _next_alarm(
+            session, open_alarms.pop(fault, None), fault, votes, window, record, policy.hysteresis
+        )
+        if alarm is not None:
+            open_alarms[fault] = alarm
+    warnings = [LEVEL[status] >= 1 for _, status, _ in votes]
+    health.warning_active = next_active(warnings, health.warning_active, policy.hysteresis)
+    state = "alarm" if open_alarms else "warning" if health.warning_active else "ok"
+    if state != health.state:
+        health.state, health.since = state, utc_now()
+    if health.last_window_at is None or window.recorded_at >= health.last_window_at:
+        health.last_window_id = window.id
+        health.last_window_at = window.recorded_at
+        health.last_status = record.status
+        health.last_fault = record.fault
+        health.last_scores = scores_of(record.indicators)
+        health.last_features = record.features
+    session.flush()
+    return health
+
+
+def open_alarm_ids(session: Session, axlebox_id: str) -> list[int]:
+    """Ids of the axlebox's open alarms."""
+    return list(
+        session.scalars(
+            select(Alarm.id)
+            .where(Alarm.axlebox_id == axlebox_id, Alarm.state == "open")
+            .order_by(Alarm.id)
+        )
+    )

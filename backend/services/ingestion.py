@@ -1,0 +1,335 @@
+"""Window ingestion in two steps that a queue can later run apart:
+
+1. :func:`store_window` validates nothing more and writes the window and its raw samples;
+2. :func:`record_diagnosis` writes diagnosis, features and spectra and updates health and
+   alarms; it is idempotent per window id.
+
+Inline mode (:func:`ingest_window`) diagnoses first, off the event loop and without holding a
+database lock, then runs both steps in one transaction, so a rejected window changes nothing.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from datetime import datetime, timedelta
+from typing import Any
+
+import numpy as np
+from pydantic import ValidationError
+from sqlalchemy import delete, select
+from sqlalchemy.exc import IntegrityError
+from sqlalchemy.orm import Session, sessionmaker
+
+from backend.db import transaction
+from backend.detection import DetectionError, Diagnosis, FaultOrders, diagnose, shaft_rate_hz
+from backend.errors import ApiError, invalid, not_found
+from backend.models import (
+    Axlebox,
+    AxleboxHealth,
+    BearingInstallation,
+    DiagnosisRecord,
+    Window,
+    WindowSamples,
+    WindowSpectra,
+    utc_now,
+)
+from backend.schemas.windows import WindowMeta
+from backend.services.codec import FLOAT32_LE, decode_float32, encode_float32
+from backend.services.health import HealthPolicy, open_alarm_ids, update_health
+
+STANDARD_GRAVITY_M_S2 = 9.80665
+MIN_SAMPLES = 1024
+MIN_DURATION_S = 0.25
+
+
+@dataclass(frozen=True)
+class Limits:
+    """Bounds of an acceptable window."""
+
+    max_samples: int = 2_000_000
+    min_sample_rate_hz: float = 1000.0
+    max_sample_rate_hz: float = 200_000.0
+
+
+@dataclass(frozen=True)
+class WindowData:
+    """A validated window: metadata and samples in m/s² as stored (float32)."""
+
+    meta: WindowMeta
+    samples_m_s2: np.ndarray
+
+    @property
+    def sha256(self) -> str:
+        return hashlib.sha256(self.samples_m_s2.tobytes()).hexdigest()
+
+
+def _pydantic_error(exc: ValidationError, prefix: str = "") -> ApiError:
+    details = [
+        {"field": prefix + ".".join(str(p) for p in e["loc"]) or "body", "message": e["msg"]}
+        for e in exc.errors()
+    ]
+    message = "; ".join(f"{d['field']}: {d['message']}" for d in details)
+    return ApiError(422, message, details)
+
+
+def check_window(meta: WindowMeta, samples: np.ndarray, limits: Limits) -> WindowData:
+    """Bounds on rate, count and values; converts to m/s² float32. 422 naming the field."""
+    if not limits.min_sample_rate_hz <= meta.sample_rate_hz <= limits.max_sample_rate_hz:
+        raise invalid(
+            "sample_rate_hz",
+            f"must be within {limits.min_sample_rate_hz:g}..{limits.max_sample_rate_hz:g} Hz, "
+            f"got {meta.sample_rate_hz:g}",
+        )
+    n = samples.size
+    needed = max(MIN_SAMPLES, math.ceil(MIN_DURATION_S * meta.sample_rate_hz))
+    if n < needed:
+        raise invalid(
+            "samples",
+            f"too short: {n} samples; at least {needed} ({MIN_DURATION_S:g} s and "
+            f"{MIN_SAMPLES} samples) are needed",
+        )
+    if n > limits.max_samples:
+        raise invalid("samples", f"too many: {n} samples; at most {limits.max_samples}")
+    if not np.all(np.isfinite(samples)):
+        bad = int(np.count_nonzero(~np.isfinite(samples)))
+        raise invalid("samples", f"must be finite numbers; {bad} are NaN or infinite")
+    scale = STANDARD_GRAVITY_M_S2 if meta.unit == "g" else 1.0
+    stored = (samples * scale).astype(FLOAT32_LE)
+    if not np.all(np.isfinite(stored)):
+        raise invalid("samples", "values overflow float32")
+    return WindowData(meta, stored)
+
+
+def parse_json_window(body: bytes, limits: Limits) -> WindowData:
+    """A window from a JSON body (:class:`WindowIn`)."""
+    try:
+        parsed = json.loads(body)
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise invalid("body", f"not valid JSON: {exc}") from exc
+    if not isinstance(parsed, dict):
+        raise invalid("body", "must be a JSON object")
+    if "samples" not in parsed:
+        raise invalid("samples", "field required")
+    samples = parsed.pop("samples")
+    if not isinstance(samples, list) or not all(type(v) in (int, float) for v in samples):
+        raise invalid("samples", "must be a flat array of numbers")
+    try:
+        meta = WindowMeta.model_validate(parsed)
+    except ValidationError as exc:
+        raise _pydantic_error(exc) from exc
+    return check_window(meta, np.asarray(samples, dtype=float), limits)
+
+
+def parse_binary_window(query: Mapping[str, str], body: bytes, limits: Limits) -> WindowData:
+    """A window from a little-endian float32 body with the metadata in the query."""
+    try:
+        meta = WindowMeta.model_validate(dict(query))
+    except ValidationError as exc:
+        raise _pydantic_error(exc, prefix="query.") from exc
+    if len(body) % 4:
+        raise invalid("body", f"length {len(body)} is not a multiple of 4 (float32 samples)")
+    return check_window(meta, np.frombuffer(body, dtype=FLOAT32_LE).astype(float), limits)
+
+
+def shaft_hz_of(meta: WindowMeta, wheel_radius_m: float) -> float:
+    """Shaft rate given, or derived from the speed: fr = v / (2 pi R)."""
+    if meta.shaft_hz is not None:
+        return meta.shaft_hz
+    assert meta.speed_kmh is not None
+    return shaft_rate_hz(meta.speed_kmh, wheel_radius_m)
+
+
+def run_detection(
+    samples_m_s2: np.ndarray, fs: float, shaft_hz: float, fault_orders: dict[str, float]
+) -> Diagnosis:
+    """``backend.detection.diagnose`` with its input errors as 422."""
+    try:
+        return diagnose(samples_m_s2, fs, shaft_hz, FaultOrders(**fault_orders))
+    except DetectionError as exc:
+        raise invalid("samples", str(exc)) from exc
+
+
+def store_window(session: Session, data: WindowData, bearing_id: int, shaft_hz: float) -> Window:
+    """Step 1: write the window and its compressed raw samples."""
+    meta = data.meta
+    window = Window(
+        id=str(meta.window_id),
+        axlebox_id=meta.axlebox_id,
+        bearing_id=bearing_id,
+        recorded_at=meta.recorded_at,
+        received_at=utc_now(),
+        sample_rate_hz=meta.sample_rate_hz,
+        n_samples=int(data.samples_m_s2.size),
+        speed_kmh=meta.speed_kmh,
+        shaft_hz=shaft_hz,
+        unit_received=meta.unit,
+        samples_sha256=data.sha256,
+    )
+    session.add(window)
+    session.add(WindowSamples(window_id=window.id, data=encode_float32(data.samples_m_s2)))
+    session.flush()
+    return window
+
+
+def _finite(values: Mapping[str, float]) -> dict[str, float]:
+    return {k: float(v) for k, v in values.items() if math.isfinite(float(v))}
+
+
+def _indicator_dict(diagnosis: Diagnosis) -> dict[str, dict[str, Any]]:
+    out = {}
+    for name, ind in diagnosis.indicators.items():
+        out[name] = {
+            "frequency_hz": float(ind.frequency_hz),
+            "score": float(ind.score) if math.isfinite(ind.score) else 0.0,
+            "threshold": float(ind.threshold),
+            "warning_threshold": float(ind.warning_threshold),
+            "margin": float(ind.margin) if math.isfinite(ind.margin) else 0.0,
+            "exceeded": bool(ind.exceeded),
+            "p_value": float(ind.p_value),
+        }
+    return out
+
+
+def record_diagnosis(
+    session: Session, window: Window, diagnosis: Diagnosis, policy: HealthPolicy
+) -> DiagnosisRecord:
+    """Step 2: store diagnosis and spectra and update health (once per window: the primary
+    key refuses a second diagnosis; :func:`diagnose_stored_window` checks before)."""
+    record = DiagnosisRecord(
+        window_id=window.id,
+        status=diagnosis.status,
+        fault=diagnosis.fault,
+        confidence=float(diagnosis.confidence),
+        band_low_hz=float(diagnosis.band_hz[0]),
+        band_high_hz=float(diagnosis.band_hz[1]),
+        indicators=_indicator_dict(diagnosis),
+        features=_finite(diagnosis.features),
+        fault_frequencies_hz=_finite(diagnosis.fault_frequencies_hz),
+        created_at=utc_now(),
+    )
+    session.add(record)
+    session.add(
+        WindowSpectra(
+            window_id=window.id,
+            spectrum_hz=encode_float32(diagnosis.spectrum.frequency_hz),
+            spectrum_amplitude=encode_float32(diagnosis.spectrum.amplitude),
+            envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz),
+            envelope_amplitude=encode_float32(diagnosis.envelope_spectrum.amplitude),
+        )
+    )
+    session.flush()
+    update_health(session, window, record, policy)
+    return record
+
+
+def ingest_result(session: Session, window: Window) -> dict[str, Any]:
+    """The answer to an ingested (or re-sent) window."""
+    record = session.get(DiagnosisRecord, window.id)
+    health = session.get(AxleboxHealth, window.axlebox_id)
+    assert record is not None and health is not None
+    return {
+        "window_id": window.id,
+        "axlebox_id": window.axlebox_id,
+        "recorded_at": window.recorded_at,
+        "status": record.status,
+        "fault": record.fault,
+        "confidence": record.confidence,
+        "health": health.state,
+        "open_alarm_ids": open_alarm_ids(session, window.axlebox_id),
+    }
+
+
+def _replay(session: Session, window: Window, data: WindowData) -> dict[str, Any]:
+    if window.axlebox_id != data.meta.axlebox_id or window.samples_sha256 != data.sha256:
+        raise ApiError(
+            409,
+            f"window_id {window.id} was stored before with other content",
+            [{"field": "window_id", "message": "already used for another window"}],
+        )
+    return ingest_result(session, window)
+
+
+def ingest_window(
+    sessions: sessionmaker[Session], data: WindowData, policy: HealthPolicy
+) -> tuple[dict[str, Any], bool]:
+    """Inline ingestion (blocking: run it in a worker thread). Returns (result, created)."""
+    window_id = str(data.meta.window_id)
+    with sessions() as session:
+        existing = session.get(Window, window_id)
+        if existing is not None:
+            return _replay(session, existing, data), False
+        slot = session.execute(
+            select(Axlebox.wheel_radius_m, BearingInstallation.id, BearingInstallation.fault_orders)
+            .join(BearingInstallation, BearingInstallation.axlebox_id == Axlebox.id)
+            .where(Axlebox.id == data.meta.axlebox_id, BearingInstallation.removed_at.is_(None))
+        ).first()
+        if slot is None:
+            raise not_found("axlebox", data.meta.axlebox_id)
+        wheel_radius_m, bearing_id, orders = slot
+    try:
+        shaft_hz = shaft_hz_of(data.meta, wheel_radius_m)
+    except DetectionError as exc:
+        raise invalid("speed_kmh", str(exc)) from exc
+    diagnosis = run_detection(
+        data.samples_m_s2.astype(float), data.meta.sample_rate_hz, shaft_hz, orders
+    )
+    try:
+        with transaction(sessions) as session:
+            window = store_window(session, data, bearing_id, shaft_hz)
+            record_diagnosis(session, window, diagnosis, policy)
+            return ingest_result(session, window), True
+    except IntegrityError:
+        with sessions() as session:
+            existing = session.get(Window, window_id)
+            if existing is None:
+                raise
+            return _replay(session, existing, data), False
+
+
+def diagnose_stored_window(
+    sessions: sessionmaker[Session], window_id: str, policy: HealthPolicy
+) -> DiagnosisRecord:
+    """Step 2 for a window stored by step 1 alone (queue mode); idempotent per window id."""
+    with sessions() as session:
+        window = session.get(Window, window_id)
+        if window is None:
+            raise not_found("window", window_id)
+        done = session.get(DiagnosisRecord, window_id)
+        if done is not None:
+            return done
+        raw = session.get(WindowSamples, window_id)
+        if raw is None:
+            raise ApiError(410, f"raw samples of window {window_id} are no longer kept")
+        samples = decode_float32(raw.data).astype(float)
+        bearing = session.get(BearingInstallation, window.bearing_id)
+        assert bearing is not None
+        orders = bearing.fault_orders
+    diagnosis = run_detection(samples, window.sample_rate_hz, window.shaft_hz, orders)
+    try:
+        with transaction(sessions) as session:
+            window = session.get(Window, window_id)
+            assert window is not None
+            return record_diagnosis(session, window, diagnosis, policy)
+    except IntegrityError:  # diagnosed concurrently by another worker
+        with sessions() as session:
+            done = session.get(DiagnosisRecord, window_id)
+            if done is None:
+                raise
+            return done
+
+
+def purge_raw_samples(session: Session, retention_days: int, now: datetime | None = None) -> int:
+    """Delete raw samples of windows received more than ``retention_days`` ago (0: keep all).
+
+    Returns the number of windows whose samples were removed.
+    """
+    if retention_days <= 0:
+        return 0
+    cutoff = (now or utc_now()) - timedelta(days=retention_days)
+    old = select(Window.id).where(Window.received_at < cutoff)
+    result = session.execute(delete(WindowSamples).where(WindowSamples.window_id.in_(old)))
+    return int(result.rowcount or 0)

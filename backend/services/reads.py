@@ -1,0 +1,363 @@
+"""Reads for the dashboard: fleet summary, trends, one window, raw samples, waterfall."""
+
+from __future__ import annotations
+
+import base64
+import statistics
+import uuid
+from collections.abc import Sequence
+from datetime import datetime
+from typing import Any
+
+import numpy as np
+from sqlalchemy import Row, select, tuple_
+from sqlalchemy.orm import Session
+
+from backend.errors import ApiError, invalid, not_found
+from backend.models import (
+    Alarm,
+    Axlebox,
+    AxleboxHealth,
+    Baseline,
+    BearingInstallation,
+    DiagnosisRecord,
+    Train,
+    Window,
+    WindowSamples,
+    WindowSpectra,
+    utc_now,
+)
+from backend.services.assets import baseline_view, current_bearing, get_axlebox
+from backend.services.baseline import relative_to_baseline, summarise
+from backend.services.codec import decode_float32
+from backend.services.health import LEVEL
+from backend.services.markers import order_markers, window_markers
+
+MAX_TREND_ROWS = 100_000
+SPECTRA_PER_WATERFALL_ROW = 8
+
+
+def fleet_summary(
+    session: Session, fleet_id: str | None = None, train_id: str | None = None
+) -> dict[str, Any]:
+    """Every axlebox with its state, open alarm faults and latest key indicators."""
+    query = (
+        select(Axlebox, AxleboxHealth, Train.fleet_id)
+        .join(AxleboxHealth, AxleboxHealth.axlebox_id == Axlebox.id)
+        .join(Train, Train.id == Axlebox.train_id)
+        .order_by(Axlebox.train_id, Axlebox.car, Axlebox.bogie, Axlebox.axle, Axlebox.side)
+    )
+    if fleet_id is not None:
+        query = query.where(Train.fleet_id == fleet_id)
+    if train_id is not None:
+        query = query.where(Axlebox.train_id == train_id)
+    open_faults: dict[str, list[str]] = {}
+    for axlebox_id, fault in session.execute(
+        select(Alarm.axlebox_id, Alarm.fault).where(Alarm.state == "open").order_by(Alarm.fault)
+    ):
+        open_faults.setdefault(axlebox_id, []).append(fault)
+    items = []
+    counts = {"ok": 0, "warning": 0, "alarm": 0}
+    for box, health, box_fleet in session.execute(query):
+        counts[health.state] += 1
+        features = health.last_features or {}
+        items.append(
+            {
+                "axlebox_id": box.id,
+                "train_id": box.train_id,
+                "fleet_id": box_fleet,
+                "car": box.car,
+                "bogie": box.bogie,
+                "axle": box.axle,
+                "side": box.side,
+                "state": health.state,
+                "open_alarm_faults": open_faults.get(box.id, []),
+                "last_window_at": health.last_window_at,
+                "last_status": health.last_status,
+                "last_fault": health.last_fault,
+                "indicators": health.last_scores,
+                "rms": features.get("rms"),
+                "kurtosis": features.get("kurtosis"),
+            }
+        )
+    return {"generated_at": utc_now(), "counts": counts, "items": items}
+
+
+def encode_cursor(recorded_at: datetime, window_id: str) -> str:
+    raw = f"{recorded_at.isoformat()}|{window_id}".encode()
+    return base64.urlsafe_b64encode(raw).decode().rstrip("=")
+
+
+def decode_cursor(cursor: str) -> tuple[datetime, str]:
+    try:
+        raw = base64.urlsafe_b64decode(cursor + "=" * (-len(cursor) % 4)).decode()
+        when, window_id = raw.split("|", 1)
+        recorded_at = datetime.fromisoformat(when)
+        if recorded_at.tzinfo is None:
+            raise ValueError("naive time")
+        return recorded_at, str(uuid.UUID(window_id))
+    except (ValueError, UnicodeDecodeError):
+        raise invalid("cursor", "not a cursor returned by this API") from None
+
+
+TREND_COLUMNS = (
+    Window.id,
+    Window.recorded_at,
+    Window.speed_kmh,
+    Window.shaft_hz,
+    DiagnosisRecord.status,
+    DiagnosisRecord.fault,
+    DiagnosisRecord.confidence,
+    DiagnosisRecord.features,
+    DiagnosisRecord.indicators,
+)
+
+
+def _range_query(axlebox_id: str, start: datetime | None, end: datetime | None, columns):
+    query = (
+        select(*columns)
+        .join(DiagnosisRecord, DiagnosisRecord.window_id == Window.id)
+        .where(Window.axlebox_id == axlebox_id)
+        .order_by(Window.recorded_at, Window.id)
+    )
+    if start is not None:
+        query = query.where(Window.recorded_at >= start)
+    if end is not None:
+        query = query.where(Window.recorded_at < end)
+    return query
+
+
+def _point(row: Row, n_windows: int = 1) -> dict[str, Any]:
+    return {
+        "window_id": row.id,
+        "recorded_at": row.recorded_at,
+        "n_windows": n_windows,
+        "speed_kmh": row.speed_kmh,
+        "shaft_hz": row.shaft_hz,
+        "status": row.status,
+        "fault": row.fault,
+        "confidence": row.confidence,
+        "features": row.features,
+        "indicators": {
+            name: {"score": ind["score"], "threshold": ind["threshold"]}
+            for name, ind in row.indicators.items()
+        },
+    }
+
+
+def _bucket_point(rows: Sequence[Row]) -> dict[str, Any]:
+    """One point for consecutive windows: worst status, max scores, mean features/speed."""
+    worst = max(rows, key=lambda r: (LEVEL[r.status], r.recorded_at))
+    point = _point(rows[-1], n_windows=len(rows))
+    point.update(status=worst.status, fault=worst.fault, confidence=worst.confidence)
+    speeds = [r.speed_kmh for r in rows if r.speed_kmh is not None]
+    point["speed_kmh"] = statistics.fmean(speeds) if speeds else None
+    point["shaft_hz"] = statistics.fmean(r.shaft_hz for r in rows)
+    names = set().union(*(r.features for r in rows))
+    point["features"] = {
+        n: statistics.fmean(r.features[n] for r in rows if n in r.features) for n in names
+    }
+    indicators = {}
+    for name in rows[-1].indicators:
+        top = max(rows, key=lambda r: r.indicators.get(name, {}).get("score", float("-inf")))
+        ind = top.indicators[name]
+        indicators[name] = {"score": ind["score"], "threshold": ind["threshold"]}
+    point["indicators"] = indicators
+    return point
+
+
+def trend(
+    session: Session,
+    axlebox_id: str,
+    start: datetime | None,
+    end: datetime | None,
+    limit: int,
+    cursor: str | None,
+    max_points: int | None,
+    baseline_windows: int,
+) -> dict[str, Any]:
+    """Features and indicators over time: a raw page, or the range down-sampled."""
+    get_axlebox(session, axlebox_id)
+    query = _range_query(axlebox_id, start, end, TREND_COLUMNS)
+    next_cursor = None
+    if max_points is not None:
+        rows = session.execute(query.limit(MAX_TREND_ROWS)).all()
+        downsampled = len(rows) > max_points
+        if downsampled:
+            buckets = np.array_split(np.arange(len(rows)), max_points)
+            points = [_bucket_point([rows[i] for i in b]) for b in buckets if b.size]
+        else:
+            points = [_point(r) for r in rows]
+    else:
+        downsampled = False
+        if cursor is not None:
+            when, after_id = decode_cursor(cursor)
+            query = query.where(tuple_(Window.recorded_at, Window.id) > tuple_(when, after_id))
+        rows = session.execute(query.limit(limit + 1)).all()
+        if len(rows) > limit:
+            rows = rows[:limit]
+            next_cursor = encode_cursor(rows[-1].recorded_at, rows[-1].id)
+        points = [_point(r) for r in rows]
+    bearing = current_bearing(session, axlebox_id)
+    baseline = baseline_view(session.get(Baseline, bearing.id), baseline_windows)
+    summary = None
+    if baseline["state"] == "ready":
+        row = session.get(Baseline, bearing.id)
+        assert row is not None
+        summary = summarise(row.statistics, row.n_windows)
+    for point in points:
+        scores = {k: v["score"] for k, v in point["indicators"].items()}
+        point["relative"] = (
+            relative_to_baseline(summary, point["features"], scores) if summary else None
+        )
+    return {
+        "axlebox_id": axlebox_id,
+        "downsampled": downsampled,
+        "next_cursor": next_cursor,
+        "baseline": baseline if baseline["n_windows"] else None,
+        "points": points,
+    }
+
+
+def window_summaries(
+    session: Session,
+    axlebox_id: str,
+    start: datetime | None,
+    end: datetime | None,
+    limit: int,
+    cursor: str | None,
+) -> dict[str, Any]:
+    """A page of an axlebox's windows, oldest first."""
+    get_axlebox(session, axlebox_id)
+    query = _range_query(axlebox_id, start, end, TREND_COLUMNS[:7])
+    if cursor is not None:
+        when, after_id = decode_cursor(cursor)
+        query = query.where(tuple_(Window.recorded_at, Window.id) > tuple_(when, after_id))
+    rows = session.execute(query.limit(limit + 1)).all()
+    next_cursor = None
+    if len(rows) > limit:
+        rows = rows[:limit]
+        next_cursor = encode_cursor(rows[-1].recorded_at, rows[-1].id)
+    items = [
+        {
+            "window_id": r.id,
+            "recorded_at": r.recorded_at,
+            "status": r.status,
+            "fault": r.fault,
+            "confidence": r.confidence,
+            "speed_kmh": r.speed_kmh,
+        }
+        for r in rows
+    ]
+    return {"items": items, "next_cursor": next_cursor}
+
+
+def _get_window(session: Session, window_id: str) -> Window:
+    window = session.get(Window, window_id)
+    if window is None:
+        raise not_found("window", window_id)
+    return window
+
+
+def window_detail(session: Session, window_id: str) -> dict[str, Any]:
+    """One window's full diagnosis with spectrum, SES and fault-frequency markers."""
+    window = _get_window(session, window_id)
+    record = session.get(DiagnosisRecord, window_id)
+    spectra = session.get(WindowSpectra, window_id)
+    bearing = session.get(BearingInstallation, window.bearing_id)
+    if record is None or spectra is None or bearing is None:
+        raise ApiError(404, f"window {window_id} has not been diagnosed yet")
+    raw = session.scalar(
+        select(WindowSamples.window_id).where(WindowSamples.window_id == window_id)
+    )
+    return {
+        "window_id": window.id,
+        "axlebox_id": window.axlebox_id,
+        "bearing_id": window.bearing_id,
+        "recorded_at": window.recorded_at,
+        "received_at": window.received_at,
+        "sample_rate_hz": window.sample_rate_hz,
+        "n_samples": window.n_samples,
+        "duration_s": window.n_samples / window.sample_rate_hz,
+        "speed_kmh": window.speed_kmh,
+        "shaft_hz": window.shaft_hz,
+        "unit_received": window.unit_received,
+        "raw_available": raw is not None,
+        "diagnosis": {
+            "status": record.status,
+            "fault": record.fault,
+            "confidence": record.confidence,
+            "band_hz": (record.band_low_hz, record.band_high_hz),
+            "indicators": record.indicators,
+            "features": record.features,
+            "fault_frequencies_hz": record.fault_frequencies_hz,
+        },
+        "spectrum": {
+            "frequency_hz": decode_float32(spectra.spectrum_hz).tolist(),
+            "amplitude": decode_float32(spectra.spectrum_amplitude).tolist(),
+        },
+        "envelope_spectrum": {
+            "frequency_hz": decode_float32(spectra.envelope_hz).tolist(),
+            "amplitude": decode_float32(spectra.envelope_amplitude).tolist(),
+        },
+        "markers": window_markers(bearing.fault_orders, window.shaft_hz),
+    }
+
+
+def window_samples(session: Session, window_id: str) -> tuple[Window, np.ndarray]:
+    """The raw samples of a window in m/s² (float32); 410 if retention removed them."""
+    window = _get_window(session, window_id)
+    raw = session.get(WindowSamples, window_id)
+    if raw is None:
+        raise ApiError(410, f"raw samples of window {window_id} are no longer kept (retention)")
+    return window, decode_float32(raw.data)
+
+
+def waterfall(
+    session: Session,
+    axlebox_id: str,
+    start: datetime | None,
+    end: datetime | None,
+    max_times: int,
+    max_frequencies: int,
+    max_frequency_hz: float | None,
+) -> dict[str, Any]:
+    """Envelope spectra over time on one frequency grid, bucketed by element-wise maximum."""
+    get_axlebox(session, axlebox_id)
+    rows = session.execute(
+        _range_query(axlebox_id, start, end, (Window.id, Window.recorded_at, Window.shaft_hz))
+    ).all()
+    result: dict[str, Any] = {
+        "axlebox_id": axlebox_id,
+        "times": [],
+        "window_ids": [],
+        "frequency_hz": [],
+        "amplitude": [],
+        "markers": [],
+    }
+    if not rows:
+        return result
+    buckets = [b for b in np.array_split(np.arange(len(rows)), max_times) if b.size]
+    picks = np.linspace(0, 1, SPECTRA_PER_WATERFALL_ROW)
+    chosen = [sorted({int(b[round(p * (b.size - 1))]) for p in picks}) for b in buckets]
+    wanted = [rows[i].id for group in chosen for i in group]
+    spectra = {
+        s.window_id: (decode_float32(s.envelope_hz), decode_float32(s.envelope_amplitude))
+        for s in session.scalars(select(WindowSpectra).where(WindowSpectra.window_id.in_(wanted)))
+    }
+    top = max_frequency_hz or min(float(f[-1]) for f, _ in spectra.values())
+    grid = np.linspace(0.0, top, max_frequencies)
+    matrix = []
+    for group in chosen:
+        lines = [np.interp(grid, *spectra[rows[i].id], right=0.0) for i in group]
+        matrix.append(np.max(lines, axis=0).tolist())
+    shaft_hz = statistics.median(r.shaft_hz for r in rows)
+    bearing = current_bearing(session, axlebox_id)
+    result.update(
+        times=[rows[int(b[-1])].recorded_at for b in buckets],
+        window_ids=[rows[int(b[-1])].id for b in buckets],
+        frequency_hz=grid.tolist(),
+        amplitude=matrix,
+        markers=order_markers(bearing.fault_orders, shaft_hz),
+    )
+    return result

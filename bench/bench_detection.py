@@ -1,0 +1,53 @@
+"""Speed of ``diagnose`` per 1 s window at 25.6 kHz, as ratios to one numpy.fft.rfft.
+
+Targets (issue #3): fixed band <= 8x one rfft of the same length, automatic band <= 40x.
+Both are measured in the same run, single-threaded, best of several repeats, on the
+synthetic outer-race window of the test suite. Run: ``.venv/bin/python bench/bench_detection.py``.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+import sys
+import timeit
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from backend.detection import DetectionConfig, diagnose, get_bearing, shaft_rate_hz
+from tests.backend.detection.signals import defect_signal
+
+FS = 25_600.0
+REPEATS = 7
+
+
+def best_time(func: object, number: int) -> float:
+    """Best mean time of one call over REPEATS runs of ``number`` calls, seconds."""
+    return min(timeit.repeat(func, number=number, repeat=REPEATS)) / number  # type: ignore[arg-type]
+
+
+def main() -> None:
+    bearing = get_bearing("axlebox-trb-130x240")
+    shaft = shaft_rate_hz(300.0, 0.46)
+    x = defect_signal(FS, 1.0, bearing.frequencies_hz(shaft)["bpfo"], shaft, -5.0)
+    fixed = DetectionConfig(band_hz=(2000.0, 8000.0))
+    auto = DetectionConfig()
+    for config in (fixed, auto):
+        diagnose(x, FS, shaft, bearing, config)
+    t_fft = best_time(lambda: np.fft.rfft(x), 200)
+    t_fixed = best_time(lambda: diagnose(x, FS, shaft, bearing, fixed), 30)
+    t_auto = best_time(lambda: diagnose(x, FS, shaft, bearing, auto), 20)
+    print(f"window: {x.size} samples (1 s at {FS:g} Hz), numpy {np.__version__}")
+    print(f"one numpy.fft.rfft:      {t_fft * 1e6:8.1f} us")
+    print(f"diagnose, fixed band: {t_fixed * 1e3:6.2f} ms = {t_fixed / t_fft:5.1f} x (target 8)")
+    print(f"diagnose, automatic:  {t_auto * 1e3:6.2f} ms = {t_auto / t_fft:5.1f} x (target 40)")
+
+
+if __name__ == "__main__":
+    main()

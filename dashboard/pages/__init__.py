@@ -1,0 +1,1 @@
+"""The pages of the dashboard: fleet overview, axlebox detail, alarms."""

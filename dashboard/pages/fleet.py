@@ -1,0 +1,283 @@
+"""Fleet overview: every axlebox laid out as on the vehicle, coloured by health, worst first.
+
+Per train, cars run left to right; in each car bogie 1 then bogie 2, axle 1 then axle 2; the
+left axlebox of each axle is drawn above the right one. The page refreshes itself every
+``REFRESH_MS`` so that new windows appear without reloading.
+"""
+
+from __future__ import annotations
+
+from itertools import groupby
+from typing import Any
+
+import dash_bootstrap_components as dbc
+from dash import Dash, Input, Output, dcc, html
+
+from dashboard.client import BackendClient, BackendError
+from dashboard.components import display_time, guarded, state_badge
+from dashboard.links import axlebox_href, build_query
+from dashboard.theme import NO_DATA, STATE_STYLES, STATES, severity
+
+REFRESH_MS = 5000
+WORST_LISTED = 25
+
+
+def item_state(item: dict[str, Any]) -> str:
+    """The state shown for a summary item: its health, or ``no data`` before any window."""
+    return str(item["state"]) if item.get("last_window_at") else NO_DATA
+
+
+def max_score(item: dict[str, Any]) -> float:
+    """The largest fault-indicator score of the item's latest window (0 before any)."""
+    scores = [s for s in (item.get("indicators") or {}).values() if s is not None]
+    return max(scores, default=0.0)
+
+
+def worst_first(items: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Items sorted by state (alarm, warning, ok, no data), then by descending largest score."""
+    return sorted(items, key=lambda item: (severity(item_state(item)), -max_score(item)))
+
+
+def parse_states(value: str | None) -> list[str]:
+    """The known states in a comma-separated filter value; all of them when it names none."""
+    chosen = [s for s in (value or "").split(",") if s in (*STATES, NO_DATA)]
+    return chosen or [*STATES, NO_DATA]
+
+
+def layout(query: dict[str, str]) -> html.Div:
+    """The page skeleton; the data arrive through the callbacks."""
+    state_options = [
+        {"label": f"{STATE_STYLES[s].glyph} {STATE_STYLES[s].label}", "value": s}
+        for s in (*STATES, NO_DATA)
+    ]
+    return html.Div(
+        [
+            html.H2("Fleet health", className="page-title"),
+            dbc.Row(
+                [
+                    dbc.Col(
+                        [
+                            dbc.Label("Train", html_for="fleet-train"),
+                            dcc.Dropdown(
+                                id="fleet-train",
+                                value=query.get("train"),
+                                placeholder="All trains",
+                                clearable=True,
+                            ),
+                        ],
+                        md=3,
+                    ),
+                    dbc.Col(
+                        [
+                            dbc.Label("States shown"),
+                            dbc.Checklist(
+                                id="fleet-states",
+                                options=state_options,
+                                value=parse_states(query.get("state")),
+                                inline=True,
+                            ),
+                        ],
+                        md=9,
+                    ),
+                ],
+                className="g-3 mb-3 align-items-end",
+            ),
+            dcc.Interval(id="fleet-interval", interval=REFRESH_MS),
+            dcc.Loading(html.Div(id="fleet-content"), delay_show=400, type="default"),
+        ]
+    )
+
+
+def _cell(item: dict[str, Any]) -> html.Div:
+    state = item_state(item)
+    style = STATE_STYLES[state]
+    scores = item.get("indicators") or {}
+    tip = (
+        f"{item['axlebox_id']}: {style.label}"
+        + (
+            f", open alarm: {', '.join(item['open_alarm_faults'])}"
+            if item.get("open_alarm_faults")
+            else ""
+        )
+        + (
+            f", BPFO {scores['bpfo']:.1f}, BPFI {scores['bpfi']:.1f}"
+            if scores.get("bpfo") is not None
+            else ""
+        )
+        + (
+            f", last window {display_time(item['last_window_at'])}"
+            if item.get("last_window_at")
+            else ""
+        )
+    )
+    link = dcc.Link(
+        f"{style.glyph} {item['side']}",
+        href=axlebox_href(item["axlebox_id"]),
+        className="axlebox-cell",
+        title=tip,
+        style={"backgroundColor": style.colour, "color": style.text_colour},
+    )
+    return html.Div(link, **{"data-axlebox": item["axlebox_id"], "data-state": state})
+
+
+def _car(car: int, items: list[dict[str, Any]]) -> html.Div:
+    """One car: bogies side by side, each with its axles as columns of left/right cells."""
+    by_position = {(i["bogie"], i["axle"], i["side"]): i for i in items}
+    bogies = []
+    for bogie in sorted({i["bogie"] for i in items}):
+        axles = []
+        for axle in sorted({i["axle"] for i in items if i["bogie"] == bogie}):
+            cells = [
+                _cell(by_position[(bogie, axle, side)])
+                if (bogie, axle, side) in by_position
+                else html.Div(html.Span(className="axlebox-cell axlebox-hidden"))
+                for side in ("L", "R")
+            ]
+            axles.append(html.Div([*cells, html.Small(f"A{axle}")], className="axle"))
+        bogies.append(
+            html.Div(
+                [html.Div(axles, className="axles"), html.Small(f"bogie {bogie}")],
+                className="bogie",
+            )
+        )
+    return html.Div(
+        [html.Div(f"Car {car}", className="car-title"), html.Div(bogies, className="bogies")],
+        className="car",
+    )
+
+
+def train_layout(train_id: str, items: list[dict[str, Any]]) -> html.Div:
+    """A train's cars with their axleboxes in vehicle order."""
+    cars = [
+        _car(car, list(group))
+        for car, group in groupby(sorted(items, key=lambda i: i["car"]), key=lambda i: i["car"])
+    ]
+    worst = min((item_state(i) for i in items), key=severity)
+    card = dbc.Card(
+        [
+            dbc.CardHeader([html.Strong(f"Train {train_id} "), state_badge(worst)]),
+            dbc.CardBody(html.Div(cars, className="cars")),
+        ],
+        className="mb-3",
+    )
+    return html.Div(card, **{"data-train": train_id})
+
+
+def worst_table(items: list[dict[str, Any]]) -> html.Div:
+    """The axleboxes, worst first, with the evidence of their latest window."""
+    rows = []
+    for item in worst_first(items)[:WORST_LISTED]:
+        scores = item.get("indicators") or {}
+        rows.append(
+            html.Tr(
+                [
+                    html.Td(state_badge(item_state(item))),
+                    html.Td(dcc.Link(item["axlebox_id"], href=axlebox_href(item["axlebox_id"]))),
+                    html.Td(", ".join(item.get("open_alarm_faults") or []) or "–"),
+                    html.Td(f"{item.get('last_status') or '–'} / {item.get('last_fault') or '–'}"),
+                    html.Td(_number(scores.get("bpfo"))),
+                    html.Td(_number(scores.get("bpfi"))),
+                    html.Td(_number(item.get("kurtosis"))),
+                    html.Td(_number(item.get("rms"))),
+                    html.Td(display_time(item.get("last_window_at"))),
+                ],
+                **{"data-axlebox": item["axlebox_id"]},
+            )
+        )
+    header = html.Thead(
+        html.Tr(
+            [
+                html.Th(h)
+                for h in (
+                    "state",
+                    "axlebox",
+                    "open alarms",
+                    "last status / fault",
+                    "BPFO score",
+                    "BPFI score",
+                    "kurtosis [–]",
+                    "RMS [m/s²]",
+                    "last window",
+                )
+            ]
+        )
+    )
+    more = len(items) - len(rows)
+    note = html.Small(f"… and {more} more with better health.") if more > 0 else None
+    return html.Div(
+        [
+            html.H4("Worst first"),
+            dbc.Table(
+                [header, html.Tbody(rows)], size="sm", hover=True, responsive=True, id="fleet-worst"
+            ),
+            note,
+        ]
+    )
+
+
+def _number(value: float | None) -> str:
+    return "–" if value is None else f"{value:.3g}"
+
+
+def counts_view(counts: dict[str, int]) -> html.Div:
+    """Badges with the number of axleboxes in each state."""
+    return html.Div(
+        [state_badge(s, f": {counts.get(s, 0)}") for s in STATES],
+        className="counts",
+        id="fleet-count-badges",
+        **{f"data-{s}": str(counts.get(s, 0)) for s in STATES},
+    )
+
+
+def register(app: Dash, client: BackendClient) -> None:
+    """The fleet page's callbacks."""
+
+    @app.callback(
+        Output("fleet-content", "children"),
+        Input("fleet-train", "value"),
+        Input("fleet-states", "value"),
+        Input("fleet-interval", "n_intervals"),
+    )
+    @guarded
+    def render(train: str | None, states: list[str], _: int | None) -> Any:
+        summary = client.fleet_summary(train_id=train or None)
+        items = [i for i in summary["items"] if item_state(i) in (states or [])]
+        trains = [
+            train_layout(train_id, list(group))
+            for train_id, group in groupby(
+                sorted(items, key=lambda i: (i["train_id"], i["car"])), key=lambda i: i["train_id"]
+            )
+        ]
+        if not summary["items"]:
+            body: list[Any] = [dbc.Alert("No axleboxes are registered yet.", color="info")]
+        elif not items:
+            body = [dbc.Alert("No axlebox matches these filters.", color="info")]
+        else:
+            body = [html.Div(trains, id="fleet-grid"), worst_table(items)]
+        return [
+            html.Div(counts_view(summary["counts"]), id="fleet-counts-holder"),
+            *body,
+            html.Small(f"Updated {display_time(summary['generated_at'])}", className="text-muted"),
+        ]
+
+    @app.callback(
+        Output("fleet-train", "options"),
+        Input("fleet-interval", "n_intervals"),
+        Input("fleet-train", "id"),
+    )
+    def train_options(_: int | None, __: str) -> list[dict[str, str]]:
+        try:
+            return [{"label": t["id"], "value": t["id"]} for t in client.trains()]
+        except BackendError:
+            return []  # the main panel says what is wrong
+
+    @app.callback(
+        Output("url", "search", allow_duplicate=True),
+        Input("fleet-train", "value"),
+        Input("fleet-states", "value"),
+        prevent_initial_call=True,
+    )
+    def keep_in_url(train: str | None, states: list[str]) -> str:
+        all_states = set(STATES) | {NO_DATA}
+        state = None if set(states or []) >= all_states else ",".join(states or [])
+        return build_query(train=train, state=state)

@@ -1,0 +1,1 @@
+"""Wheel–rail contact: Hertz normal force, creep forces, wheel profile geometry."""

@@ -1,0 +1,340 @@
+"""The compiled force evaluation: state → accelerations of every DOF (diagonal mass).
+
+Force elements, in order: gravity and the d'Alembert force −m·a_ref of the moving reference
+frame; suspensions; the 8 axlebox–journal connections; the traction torque on each
+wheelset, T = (M/4·r0 + I_spin/r0)·(a_ref − 2ω·ẋ_car − ω²·x_car) (a placeholder for the
+motor and gear train of part 2, which replaces it — add further force elements after it);
+rail and slab modal forces; rail pads and CA mortar; wheel–rail contact (Hertz normal
+force, Kalker/Shen–Hedrick–Elkins creep forces, conical tread with flange). All loops run
+over preallocated arrays; nothing allocates.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+
+import numba
+import numpy as np
+
+from simulator.contact.creep import saturated_creep_forces_n
+from simulator.contact.hertz import hertz_normal_force_n
+from simulator.contact.wheel_profile import flange_force_n, rolling_radius_m
+from simulator.track.rail_modes import shapes_at
+from simulator.vehicle.axlebox_connection import bearing_force
+from simulator.vehicle.suspension import add_suspension_forces
+
+N_WHEELS = 8
+# traction placeholder: feed-forward of a_ref plus a critically damped hold (ω = 1 rad/s)
+# of the carbody on the reference position, so the car neither lags nor drifts
+SPEED_HOLD_STIFFNESS_1_S2 = 1.0
+SPEED_HOLD_DAMPING_1_S = 2.0
+# raw channels recorded per step: axlebox z, y, x acceleration; wheel normal, lateral force
+N_CHANNELS = 40
+
+Scratch = namedtuple(
+    "Scratch",
+    [
+        "forces",
+        "phi",
+        "work",
+        "pad",
+        "slab_z",
+        "slab_v",
+        "points",
+        "vec",
+        "rollers",
+        "creep",
+    ],
+)
+
+
+def make_scratch(model) -> Scratch:
+    """Work arrays of the force evaluation, allocated once."""
+    n_fast = model.fastening_shapes.shape[0]
+    return Scratch(
+        forces=np.zeros(model.inv_mass.shape[0]),
+        phi=np.zeros(model.n_modes),
+        work=np.zeros(model.n_modes),
+        pad=np.zeros(n_fast),
+        slab_z=np.zeros((n_fast, 2)),
+        slab_v=np.zeros((n_fast, 2)),
+        points=np.zeros((3, model.dof.shape[0], 6)),
+        vec=np.zeros((3, 3)),
+        rollers=np.zeros((2, 21)),
+        creep=np.zeros(2),
+    )
+
+
+@numba.njit(cache=True, fastmath=True)
+def _irregularity(grid, row, x0, dx, x):
+    """Catmull–Rom interpolation of grid[row] at x: (value, d/dx)."""
+    u = (x - x0) / dx
+    i = math.floor(u)
+    n = grid.shape[1]
+    if i < 1:
+        i = 1
+    elif i > n - 3:
+        i = n - 3
+    t = u - i
+    p0 = grid[row, i - 1]
+    p1 = grid[row, i]
+    p2 = grid[row, i + 1]
+    p3 = grid[row, i + 2]
+    a = -0.5 * p0 + 1.5 * p1 - 1.5 * p2 + 0.5 * p3
+    b = p0 - 2.5 * p1 + 2.0 * p2 - 0.5 * p3
+    c = -0.5 * p0 + 0.5 * p2
+    value = ((a * t + b) * t + c) * t + p1
+    slope = ((3.0 * a * t + 2.0 * b) * t + c) / dx
+    return value, slope
+
+
+@numba.njit(cache=True, fastmath=True)
+def _rail_pads(phi_f, q, qd, fr, kp, cp, offset, offset_rate, work, pad):
+    """Pad forces p_j = Φ_j·(k·q + c·q̇) − offset_j at each fastening; fr −= Φᵀ·p.
+
+    ``offset`` is k·u + c·u̇ of the support below each fastening (slab, or 0).
+    """
+    n_fast, n_m = phi_f.shape
+    for k in range(n_m):
+        work[k] = kp * q[k] + cp * qd[k]
+    for j in range(n_fast):
+        row = phi_f[j]
+        acc = 0.0
+        for k in range(n_m):
+            acc += row[k] * work[k]
+        pad[j] = acc - (kp * offset[j] + cp * offset_rate[j])
+    for j in range(n_fast):
+        row = phi_f[j]
+        p = pad[j]
+        for k in range(n_m):
+            fr[k] -= row[k] * p
+
+
+@numba.njit(cache=True, fastmath=True)
+def _track_forces(m, x, v, f, sc):
+    """Rail and slab modal forces, rail pads, CA mortar and slab lateral supports."""
+    n_m = m.n_modes
+    phi_f = m.fastening_shapes
+    n_fast = phi_f.shape[0]
+    fps = m.fastenings_per_slab
+    n_sm = m.slab_n_modes
+    n_slabs = n_fast // fps
+    shapes = m.slab_shapes
+    # modal stiffness and damping of the rails and slabs
+    for b in range(6):
+        d = b % 3
+        base = m.rail_start + b * n_m
+        q = x[base : base + n_m]
+        qd = v[base : base + n_m]
+        fr = f[base : base + n_m]
+        kr = m.rail_k[d]
+        cr = m.rail_c[d]
+        for k in range(n_m):
+            fr[k] -= kr[k] * q[k] + cr[k] * qd[k]
+    n_slab_dof = m.slab_k.shape[0]
+    qs = x[m.slab_start : m.slab_start + n_slab_dof]
+    qsd = v[m.slab_start : m.slab_start + n_slab_dof]
+    fs = f[m.slab_start : m.slab_start + n_slab_dof]
+    for k in range(n_slab_dof):
+        fs[k] -= m.slab_k[k] * qs[k] + m.slab_c[k] * qsd[k]
+    ql = x[m.slab_lat_start : m.slab_lat_start + n_slabs]
+    qld = v[m.slab_lat_start : m.slab_lat_start + n_slabs]
+    fl = f[m.slab_lat_start : m.slab_lat_start + n_slabs]
+    for i in range(n_slabs):
+        fl[i] -= 2 * fps * (m.slab_lat_k * ql[i] + m.slab_lat_c * qld[i])
+    # slab displacement under each fastening, both rails, and the mortar below it
+    for j in range(n_fast):
+        s0 = (j // fps) * n_sm
+        for r in range(2):
+            row = shapes[j, r]
+            zs = 0.0
+            vs = 0.0
+            for k in range(n_sm):
+                zs += row[k] * qs[s0 + k]
+                vs += row[k] * qsd[s0 + k]
+            sc.slab_z[j, r] = zs
+            sc.slab_v[j, r] = vs
+            mortar = m.mortar_k * zs + m.mortar_c * vs
+            for k in range(n_sm):
+                fs[s0 + k] -= row[k] * mortar
+    for r in range(2):
+        # vertical: pads between rail and the slab's elastic surface
+        base = m.rail_start + (r * 3) * n_m
+        q = x[base : base + n_m]
+        qd = v[base : base + n_m]
+        fr = f[base : base + n_m]
+        _rail_pads(
+            phi_f,
+            q,
+            qd,
+            fr,
+            m.pad_k[0],
+            m.pad_c[0],
+            sc.slab_z[:, r],
+            sc.slab_v[:, r],
+            sc.work,
+            sc.pad,
+        )
+        for j in range(n_fast):
+            s0 = (j // fps) * n_sm
+            row = shapes[j, r]
+            p = sc.pad[j]
+            for k in range(n_sm):
+                fs[s0 + k] += row[k] * p
+        # lateral: pads to the rigid slab; Φᵀ·Φ is sparse on the uniform fastening grid
+        base += n_m
+        q = x[base : base + n_m]
+        qd = v[base : base + n_m]
+        fr = f[base : base + n_m]
+        kp = m.pad_k[1]
+        cp = m.pad_c[1]
+        for k in range(n_m):
+            sc.work[k] = kp * q[k] + cp * qd[k]
+        _sparse_subtract(m.gram_rows, m.gram_cols, m.gram_vals, sc.work, fr)
+        for i in range(n_slabs):
+            row = m.slab_sum_shapes[i]
+            support = kp * ql[i] + cp * qld[i]
+            acc = 0.0
+            for k in range(n_m):
+                fr[k] += row[k] * support
+                acc += row[k] * sc.work[k]
+            fl[i] += acc - fps * support
+        # torsion: pads to ground
+        base += n_m
+        q = x[base : base + n_m]
+        qd = v[base : base + n_m]
+        fr = f[base : base + n_m]
+        kp = m.pad_k[2]
+        cp = m.pad_c[2]
+        for k in range(n_m):
+            sc.work[k] = kp * q[k] + cp * qd[k]
+        _sparse_subtract(m.gram_rows, m.gram_cols, m.gram_vals, sc.work, fr)
+
+
+@numba.njit(cache=True)
+def _sparse_subtract(rows, cols, vals, w, out):
+    """out −= G·w for the sparse G given as (rows, cols, vals)."""
+    for e in range(rows.shape[0]):
+        out[rows[e]] -= vals[e] * w[cols[e]]
+
+
+@numba.njit(cache=True, fastmath=True)
+def _axlebox_forces(m, x, v, f, sc):
+    """The 8 axlebox–journal connections (force on the axlebox, reaction on the journal)."""
+    for k in range(N_WHEELS):
+        ws = m.dof[m.ws_body[k // 2]]
+        ab = m.dof[m.ab_body[k]]
+        sgn = 1.0 if k % 2 == 0 else -1.0
+        bj = sgn * m.journal_half
+        d = sc.vec[0]
+        u = sc.vec[1]
+        out = sc.vec[2]
+        d[0] = x[ws[0]] - bj * x[ws[5]] - x[ab[0]]
+        d[1] = x[ws[1]] - x[ab[1]]
+        d[2] = x[ws[2]] + bj * x[ws[3]] - x[ab[2]]
+        u[0] = v[ws[0]] - bj * v[ws[5]] - v[ab[0]]
+        u[1] = v[ws[1]] - v[ab[1]]
+        u[2] = v[ws[2]] + bj * v[ws[3]] - v[ab[2]]
+        nd = m.n_defects[k]
+        bearing_force(
+            m.bearing_params, m.defects[k, :nd], d, u, x[ws[4]], v[ws[4]], out, sc.rollers
+        )
+        f[ab[0]] += out[0]
+        f[ab[1]] += out[1]
+        f[ab[2]] += out[2]
+        f[ws[0]] -= out[0]
+        f[ws[1]] -= out[1]
+        f[ws[2]] -= out[2]
+        f[ws[3]] -= bj * out[2]
+        f[ws[5]] += bj * out[0]
+
+
+@numba.njit(cache=True, fastmath=True)
+def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces):
+    """Wheel–rail contact of the 8 wheels; writes normal and lateral force per wheel."""
+    n_m = m.n_modes
+    r0 = m.wheel_radius
+    b0 = m.contact_half
+    h = m.head_height
+    v_reg = max(speed, m.min_creep_speed)
+    for w in range(4):
+        ws = m.dof[m.ws_body[w]]
+        x_abs = x_ref + m.ws_x_nominal[w] + x[ws[0]]
+        s_ring = x_abs - m.period * math.floor(x_abs / m.period)
+        shapes_at(s_ring, m.period, sc.phi)
+        for side in range(2):
+            sgn = 1.0 if side == 0 else -1.0
+            bv = m.rail_start + (side * 3) * n_m
+            bl = bv + n_m
+            bt = bl + n_m
+            zr = 0.0
+            yr = 0.0
+            vyr = 0.0
+            th = 0.0
+            vth = 0.0
+            for k in range(n_m):
+                p = sc.phi[k]
+                zr += p * x[bv + k]
+                yr += p * x[bl + k]
+                vyr += p * v[bl + k]
+                th += p * x[bt + k]
+                vth += p * v[bt + k]
+            iz, _ = _irregularity(irr, side, irr_x0, irr_dx, x_abs)
+            iy, diy = _irregularity(irr, 2 + side, irr_x0, irr_dx, x_abs)
+            y_head = yr - h * th + iy
+            vy_head = vyr - h * vth + diy * speed
+            dy = x[ws[1]] - y_head
+            rr = rolling_radius_m(r0, m.conicity, sgn, dy)
+            z_wheel = x[ws[2]] + sgn * b0 * x[ws[3]] - (rr - r0)
+            penetration = zr + iz - z_wheel
+            normal = hertz_normal_force_n(penetration, m.hertz_g)
+            slip_x = speed + v[ws[0]] - sgn * b0 * v[ws[5]] - rr * v[ws[4]]
+            slip_y = v[ws[1]] + rr * v[ws[3]] - speed * x[ws[5]] - vy_head
+            # a·b ∝ N^(2/3) = δ/G (Hertz), without a fractional power
+            ab = m.ellipse_ab_per_n23 * max(penetration, 0.0) / m.hertz_g
+            saturated_creep_forces_n(
+                slip_x / v_reg,
+                slip_y / v_reg,
+                m.f11_per_ab * ab,
+                m.f22_per_ab * ab,
+                m.friction * normal,
+                sc.creep,
+            )
+            fx = sc.creep[0]
+            fy = sc.creep[1] - sgn * m.conicity * normal
+            fy += flange_force_n(sgn, dy, m.flange_clearance, m.flange_stiffness)
+            f[ws[0]] += fx
+            f[ws[1]] += fy
+            f[ws[2]] += normal
+            f[ws[3]] += sgn * b0 * normal + rr * fy
+            f[ws[4]] -= rr * fx
+            f[ws[5]] -= sgn * b0 * fx
+            for k in range(n_m):
+                p = sc.phi[k]
+                f[bv + k] -= p * normal
+                f[bl + k] -= p * fy
+                f[bt + k] += p * h * fy
+            wheel_forces[2 * w + side] = normal
+            wheel_forces[N_WHEELS + 2 * w + side] = fy
+
+
+@numba.njit(cache=True, fastmath=True)
+def accelerations(m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel_forces, out):
+    """out = M⁻¹·F(x, v) at reference position x_ref (m), speed (m/s), acceleration (m/s²)."""
+    f = sc.forces
+    n = f.shape[0]
+    for i in range(n):
+        f[i] = m.const_force[i] - m.long_mass[i] * acc_ref
+    add_suspension_forces(
+        m.dof, m.el_bodies, m.el_points, m.el_k, m.el_c, m.el_pre, m.el_kr, x, v, f, sc.points
+    )
+    _axlebox_forces(m, x, v, f, sc)
+    car = m.dof[0]
+    hold = acc_ref - SPEED_HOLD_DAMPING_1_S * v[car[0]] - SPEED_HOLD_STIFFNESS_1_S2 * x[car[0]]
+    for w in range(4):
+        f[m.dof[m.ws_body[w], 4]] += m.traction_per_acc * hold
+    _track_forces(m, x, v, f, sc)
+    _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces)
+    for i in range(n):
+        out[i] = f[i] * m.inv_mass[i]

@@ -1,0 +1,121 @@
+"""Zhai's explicit two-step integration of a whole window, compiled (numba).
+
+    X(n+1) = X(n) + V(n)·Δt + (½ + ψ)·A(n)·Δt² − ψ·A(n−1)·Δt²
+    V(n+1) = V(n) + (1 + φ)·A(n)·Δt − φ·A(n−1)·Δt,      ψ = φ = ½ (0 on the first step)
+(Zhai 1996, Int. J. Numer. Meth. Eng. 39), A(n+1) = M⁻¹·F(X(n+1), V(n+1), t(n+1)) from the
+diagonal mass matrix: no linear solve. The reference frame moves along the track with the
+speed profile v(t) (piecewise linear in t); every ``decimation`` steps the anti-alias FIR
+(see ``sensor``) produces one output sample of each recorded channel.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+
+from simulator.forces import N_CHANNELS, N_WHEELS, accelerations
+
+# counters: step index, FIR ring position, steps since last output, started flag
+STEP, RING, PHASE, STARTED = range(4)
+
+
+@numba.njit(cache=True)
+def reference_motion(profile_t, profile_v, profile_x, t):
+    """(position m, speed m/s, acceleration m/s²) of the reference frame at time t."""
+    n = profile_t.shape[0]
+    i = n - 1
+    while i > 0 and profile_t[i] > t:
+        i -= 1
+    tau = t - profile_t[i]
+    if i == n - 1:
+        return profile_x[i] + profile_v[i] * tau, profile_v[i], 0.0
+    acc = (profile_v[i + 1] - profile_v[i]) / (profile_t[i + 1] - profile_t[i])
+    return profile_x[i] + profile_v[i] * tau + 0.5 * acc * tau * tau, profile_v[i] + acc * tau, acc
+
+
+@numba.njit(cache=True)
+def record_raw(m, a, acc_ref, wheel_forces, raw):
+    """The 40 raw channels: axlebox z, y, x acceleration (x absolute), wheel normal, lateral."""
+    for k in range(N_WHEELS):
+        row = m.dof[m.ab_body[k]]
+        raw[k] = a[row[2]]
+        raw[N_WHEELS + k] = a[row[1]]
+        raw[2 * N_WHEELS + k] = a[row[0]] + acc_ref
+        raw[3 * N_WHEELS + k] = wheel_forces[k]
+        raw[4 * N_WHEELS + k] = wheel_forces[N_WHEELS + k]
+
+
+@numba.njit(cache=True, fastmath=True)
+def integrate_window(
+    m,
+    sc,
+    x,
+    v,
+    a,
+    a_prev,
+    counters,
+    dt,
+    n_out,
+    decimation,
+    profile_t,
+    profile_v,
+    profile_x,
+    irr,
+    irr_x0,
+    irr_dx,
+    taps,
+    ring,
+    wheel_forces,
+    raw,
+    out_channels,
+    out_speed,
+    spin_sum,
+):
+    """Advance n_out·decimation steps; fill out_channels (40, n_out) and out_speed (n_out)."""
+    n = x.shape[0]
+    n_taps = taps.shape[0]
+    dt2 = dt * dt
+    produced = 0
+    ws_spin = m.dof[m.ws_body, 4]
+    while produced < n_out:
+        psi = 0.5 if counters[STARTED] else 0.0
+        c_a = (0.5 + psi) * dt2
+        c_p = psi * dt2
+        c_va = (1.0 + psi) * dt
+        c_vp = psi * dt
+        for i in range(n):
+            ai = a[i]
+            api = a_prev[i]
+            x[i] += v[i] * dt + c_a * ai - c_p * api
+            v[i] += c_va * ai - c_vp * api
+            a_prev[i] = ai
+        counters[STARTED] = 1
+        counters[STEP] += 1
+        t = counters[STEP] * dt
+        x_ref, speed, acc_ref = reference_motion(profile_t, profile_v, profile_x, t)
+        accelerations(m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel_forces, a)
+        record_raw(m, a, acc_ref, wheel_forces, raw)
+        pos = counters[RING]
+        for c in range(N_CHANNELS):
+            ring[c, pos] = raw[c]
+            ring[c, pos + n_taps] = raw[c]
+        counters[RING] = (pos + 1) % n_taps
+        for w in range(4):
+            spin_sum[w] += v[ws_spin[w]]
+        counters[PHASE] += 1
+        if counters[PHASE] == decimation:
+            counters[PHASE] = 0
+            start = counters[RING]
+            total = 0.0
+            for c in range(N_CHANNELS):
+                acc = 0.0
+                for k in range(n_taps):
+                    acc += taps[k] * ring[c, start + k]
+                out_channels[c, produced] = acc
+                total += acc
+            out_speed[produced] = speed
+            produced += 1
+            if not math.isfinite(total):
+                return False
+    return True

@@ -1,0 +1,303 @@
+"""Assembly of the compiled model: parameters → the arrays the numba kernels read.
+
+The state vector (``IndexMap``): vehicle DOF (carbody, frames, wheelsets, axleboxes), then
+the track blocks: for each rail (left, right) and direction (vertical, lateral, torsion) the
+ring modes, then the slabs' vertical modes (mass-normalised) and their lateral rigid
+translations. Track coordinates are measured from the track's own static state under its
+weight; the vehicle's weight is applied as gravity.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import namedtuple
+from dataclasses import dataclass
+
+import numpy as np
+
+from simulator.contact.creep import kalker_coefficients
+from simulator.contact.hertz import ellipse_coefficients, hertz_constant_m_per_n23
+from simulator.parameters import (
+    GRAVITY_M_S2,
+    ContactParameters,
+    TrackParameters,
+    VehicleParameters,
+)
+from simulator.track.rail_modes import RailModes, harmonics_for, mode_shapes, rail_modes
+from simulator.track.slab import SlabModes, slab_modes, slab_shapes_at
+from simulator.vehicle.bodies import (
+    PITCH,
+    ROLL,
+    YAW,
+    IndexMap,
+    X,
+    Y,
+    Z,
+    build_index_map,
+    car_bodies,
+    wheelset_positions_m,
+)
+from simulator.vehicle.suspension import suspension_table
+
+RAILS = ("left", "right")
+DIRECTIONS = ("vertical", "lateral", "torsion")
+
+Model = namedtuple(
+    "Model",
+    [
+        # vehicle
+        "dof",  # (n_bodies, 6) int64
+        "inv_mass",  # (n,) 1/kg or 1/(kg·m²)
+        "const_force",  # (n,) gravity, N
+        "long_mass",  # (n,) kg on longitudinal DOF: d'Alembert −m·a_ref
+        "el_bodies",
+        "el_points",
+        "el_k",
+        "el_c",
+        "el_pre",
+        "el_kr",
+        "ws_body",  # (4,) body index of the wheelsets
+        "ws_x_nominal",  # (4,) m from the car centre
+        "ab_body",  # (8,) body index of the axleboxes
+        "bearing_params",  # float64[:]
+        "defects",  # (8, n_max, n_cols)
+        "n_defects",  # (8,) int64
+        "traction_per_acc",  # N·m per m/s² of reference acceleration, per wheelset
+        "wheel_radius",
+        "contact_half",
+        "journal_half",
+        # contact
+        "hertz_g",
+        "conicity",
+        "flange_clearance",
+        "flange_stiffness",
+        "friction",
+        "ellipse_ab_per_n23",  # a·b = this · N^(2/3), m²
+        "f11_per_ab",  # G·C11, N/m²
+        "f22_per_ab",
+        "min_creep_speed",
+        "head_height",
+        # track
+        "period",
+        "n_modes",
+        "rail_start",  # index of the first rail mode
+        "rail_k",  # (3, n_modes)
+        "rail_c",  # (3, n_modes)
+        "pad_k",  # (3,)
+        "pad_c",  # (3,)
+        "fastening_shapes",  # (n_fastenings, n_modes)
+        "gram_rows",  # sparse Φᵀ·Φ over the fastenings: rows, cols, values
+        "gram_cols",
+        "gram_vals",
+        "slab_sum_shapes",  # (n_slabs, n_modes): Σ of Φ over each slab's fastenings
+        "fastenings_per_slab",
+        "slab_start",
+        "slab_n_modes",
+        "slab_k",  # (n_slab_modes,)
+        "slab_c",
+        "slab_shapes",  # (n_fastenings, 2, n_slab_modes) under the left and right rail
+        "slab_lat_start",
+        "mortar_k",
+        "mortar_c",
+        "slab_lat_k",
+        "slab_lat_c",
+    ],
+)
+
+
+@dataclass(frozen=True)
+class AssembledModel:
+    """The compiled model's arrays plus what Python needs to read its state."""
+
+    model: Model
+    index: IndexMap
+    rails: RailModes
+    slab: SlabModes
+    vehicle: VehicleParameters
+    track: TrackParameters
+    contact: ContactParameters
+
+    @property
+    def n_state(self) -> int:
+        return self.index.size
+
+    def rail_block(self, rail: str, direction: str) -> slice:
+        start, length = self.index.track_blocks[f"rail-{rail}-{direction}"]
+        return slice(start, start + length)
+
+
+def assemble(
+    vehicle: VehicleParameters,
+    track: TrackParameters,
+    contact: ContactParameters,
+    bearing_params: np.ndarray,
+    defects: list[np.ndarray],
+) -> AssembledModel:
+    """Build the model arrays; ``defects`` holds one (n_i, n_cols) table per axlebox."""
+    if len(defects) != 8:
+        raise ValueError(f"need one defect table per axlebox (8), got {len(defects)}")
+    rails = rail_modes(track)
+    n_modes = rails.n_modes
+    n_h = harmonics_for(track)
+    slab = slab_modes(track.slab)
+    n_sm = slab.n_modes
+    fps = track.slab.fastenings_per_slab
+    n_fast = track.slabs * fps
+    bodies = car_bodies(vehicle)
+    blocks = [(f"rail-{r}-{d}", n_modes) for r in RAILS for d in DIRECTIONS]
+    blocks += [("slab-vertical", track.slabs * n_sm), ("slab-lateral", track.slabs)]
+    index = build_index_map(bodies, blocks)
+    n = index.size
+
+    mass = np.zeros(n)
+    const_force = np.zeros(n)
+    long_mass = np.zeros(n)
+    for i, body in enumerate(bodies):
+        row = index.dof_table[i]
+        for col in (X, Y, Z):
+            if row[col] >= 0:
+                mass[row[col]] = body.mass_kg
+        for col, inertia in zip((ROLL, PITCH, YAW), body.inertia_kg_m2, strict=True):
+            if row[col] >= 0:
+                mass[row[col]] = inertia
+        const_force[row[Z]] = -body.mass_kg * GRAVITY_M_S2
+        long_mass[row[X]] = body.mass_kg
+
+    rail_k = np.zeros((3, n_modes))
+    rail_c = np.zeros((3, n_modes))
+    zeta = track.rail.modal_damping_ratio
+    for d, (m_modal, k_modal) in enumerate(
+        (
+            (rails.mass_vertical_kg, rails.stiffness_vertical_n_m),
+            (rails.mass_vertical_kg, rails.stiffness_lateral_n_m),
+            (rails.inertia_torsion_kg_m2, rails.stiffness_torsion_n_m),
+        )
+    ):
+        rail_k[d] = k_modal
+        rail_c[d] = 2 * zeta * np.sqrt(k_modal * m_modal)
+        for r in RAILS:
+            mass[index_slice(index, f"rail-{r}-{DIRECTIONS[d]}")] = m_modal
+
+    slab_start, _ = index.track_blocks["slab-vertical"]
+    mass[index_slice(index, "slab-vertical")] = 1.0
+    slab_lat_start, _ = index.track_blocks["slab-lateral"]
+    mass[index_slice(index, "slab-lateral")] = slab.mass_kg
+
+    spacing = track.fastening.spacing_m
+    x_fast = (np.arange(n_fast) + 0.5) * spacing
+    fastening_shapes = np.ascontiguousarray(mode_shapes(n_h, track.period_m, x_fast))
+    gram = fastening_shapes.T @ fastening_shapes
+    gram[np.abs(gram) < 1e-9 * n_fast] = 0.0
+    gram_rows, gram_cols = np.nonzero(gram)
+    slab_sum_shapes = fastening_shapes.reshape(track.slabs, fps, n_modes).sum(axis=1)
+    slab_period = fps * spacing
+    joint = slab_period - track.slab.length_m
+    if joint < 0:
+        raise ValueError(
+            f"slab length {track.slab.length_m} m exceeds its {fps} fastenings × {spacing} m"
+        )
+    x_local = (np.arange(fps) + 0.5) * spacing - 0.5 * joint
+    rail_y = 0.5 * track.gauge_m + 0.0375
+    shapes_left = slab_shapes_at(slab, track.slab, x_local, np.full(fps, rail_y))
+    shapes_right = slab_shapes_at(slab, track.slab, x_local, np.full(fps, -rail_y))
+    slab_shapes = np.zeros((n_fast, 2, n_sm))
+    for j in range(n_fast):
+        slab_shapes[j, 0] = shapes_left[j % fps]
+        slab_shapes[j, 1] = shapes_right[j % fps]
+    omega_slab = 2 * math.pi * slab.frequencies_hz
+    slab_k = np.tile(omega_slab**2, track.slabs)
+    slab_c = np.tile(2 * track.slab.modal_damping_ratio * omega_slab, track.slabs)
+
+    table = suspension_table(vehicle, bodies)
+    ws_body = np.array([i for i, b in enumerate(bodies) if b.kind == "wheelset"], dtype=np.int64)
+    ab_body = np.array([i for i, b in enumerate(bodies) if b.kind == "axlebox"], dtype=np.int64)
+    n_cols = max(t.shape[1] for t in defects) if defects else 1
+    n_max = max(1, max(t.shape[0] for t in defects))
+    defect_table = np.zeros((8, n_max, n_cols))
+    for k, t in enumerate(defects):
+        defect_table[k, : t.shape[0], : t.shape[1]] = t
+
+    w = vehicle.wheelset
+    c_a, c_b = ellipse_coefficients(
+        w.wheel_radius_m,
+        contact.rail_head_radius_m,
+        contact.wheel_young_modulus_pa,
+        contact.poisson_ratio,
+    )
+    c11, c22 = kalker_coefficients(c_a / c_b)
+    fast = track.fastening
+    s = track.slab
+    model = Model(
+        dof=index.dof_table,
+        inv_mass=1.0 / mass,
+        const_force=const_force,
+        long_mass=long_mass,
+        el_bodies=table.bodies,
+        el_points=table.points,
+        el_k=table.stiffness,
+        el_c=table.damping,
+        el_pre=table.preload,
+        el_kr=table.rotational,
+        ws_body=ws_body,
+        ws_x_nominal=np.array(wheelset_positions_m(vehicle)),
+        ab_body=ab_body,
+        bearing_params=np.ascontiguousarray(bearing_params, dtype=np.float64),
+        defects=defect_table,
+        n_defects=np.array([t.shape[0] for t in defects], dtype=np.int64),
+        traction_per_acc=vehicle.total_mass_kg / 4 * w.wheel_radius_m
+        + w.spin_inertia_kg_m2 / w.wheel_radius_m,
+        wheel_radius=w.wheel_radius_m,
+        contact_half=w.contact_half_distance_m,
+        journal_half=w.journal_half_span_m,
+        hertz_g=hertz_constant_m_per_n23(w.wheel_radius_m),
+        conicity=contact.conicity,
+        flange_clearance=contact.flange_clearance_m,
+        flange_stiffness=contact.flange_stiffness_n_m,
+        friction=contact.friction_coefficient,
+        ellipse_ab_per_n23=c_a * c_b,
+        f11_per_ab=contact.shear_modulus_pa * c11,
+        f22_per_ab=contact.shear_modulus_pa * c22,
+        min_creep_speed=contact.min_creep_speed_m_s,
+        head_height=track.rail.head_height_m,
+        period=track.period_m,
+        n_modes=n_modes,
+        rail_start=index.track_blocks["rail-left-vertical"][0],
+        rail_k=rail_k,
+        rail_c=rail_c,
+        pad_k=np.array(
+            [
+                fast.stiffness_vertical_n_m,
+                fast.stiffness_lateral_n_m,
+                fast.stiffness_torsion_n_m_rad,
+            ]
+        ),
+        pad_c=np.array(
+            [
+                fast.damping_vertical_n_s_m,
+                fast.damping_lateral_n_s_m,
+                fast.damping_torsion_n_m_s_rad,
+            ]
+        ),
+        fastening_shapes=fastening_shapes,
+        gram_rows=gram_rows.astype(np.int64),
+        gram_cols=gram_cols.astype(np.int64),
+        gram_vals=gram[gram_rows, gram_cols],
+        slab_sum_shapes=np.ascontiguousarray(slab_sum_shapes),
+        fastenings_per_slab=fps,
+        slab_start=slab_start,
+        slab_n_modes=n_sm,
+        slab_k=slab_k,
+        slab_c=slab_c,
+        slab_shapes=slab_shapes,
+        slab_lat_start=slab_lat_start,
+        mortar_k=s.mortar_stiffness_n_m,
+        mortar_c=s.mortar_damping_n_s_m,
+        slab_lat_k=s.lateral_stiffness_n_m,
+        slab_lat_c=s.lateral_damping_n_s_m,
+    )
+    return AssembledModel(model, index, rails, slab, vehicle, track, contact)
+
+
+def index_slice(index: IndexMap, block: str) -> slice:
+    start, length = index.track_blocks[block]
+    return slice(start, start + length)

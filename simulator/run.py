@@ -1,0 +1,243 @@
+"""The generator API: a simulation advanced window by window.
+
+    sim = Simulation(load_scenario("healthy-300kmh-fra6"))
+    for window in sim.windows(1.0):   # forever, or until the scenario's duration
+        window.accel_vertical          # (8, n) m/s², axleboxes W1-L … W4-R
+
+Construction assembles the model, loads (or compiles, then caches) the numba kernels and
+sets the static equilibrium. Each window is one call of the compiled Zhai loop.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterator
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from simulator.bearing.defects import Race, pack_defects
+from simulator.equilibrium import static_equilibrium
+from simulator.forces import N_CHANNELS, N_WHEELS, accelerations, make_scratch
+from simulator.integrator import STARTED, integrate_window, record_raw, reference_motion
+from simulator.model import AssembledModel, assemble
+from simulator.parameters import SpeedProfile
+from simulator.scenario import Scenario
+from simulator.sensor import anti_alias_taps, group_delay_s, time_step_s
+from simulator.track.irregularity import make_irregularity
+from simulator.vehicle import axlebox_connection
+from simulator.vehicle.bodies import AXLEBOX_NAMES
+
+KMH = 1 / 3.6
+IRREGULARITY_STEP_M = 0.02
+IRREGULARITY_MARGIN_M = 15.0  # beyond the outer wheelsets (±10 m) and their motion
+
+
+@dataclass(frozen=True)
+class Window:
+    """One window of the virtual sensors, all at ``fs_hz``; wheels ordered as the axleboxes.
+
+    ``speed_kmh`` is per sample; ``shaft_hz`` per wheelset, the mean over the window.
+    ``t0_s`` is the time of the first sample (the anti-alias filter's delay removed).
+    """
+
+    t0_s: float
+    fs_hz: float
+    axlebox_names: tuple[str, ...]
+    accel_vertical: np.ndarray  # (8, n) m/s²
+    accel_lateral: np.ndarray  # (8, n) m/s²
+    accel_longitudinal: np.ndarray  # (8, n) m/s², absolute (includes the train's)
+    wheel_rail_forces: np.ndarray  # (8, n) N, wheel–rail normal (vertical) force
+    wheel_rail_lateral: np.ndarray  # (8, n) N, lateral force on the wheel
+    speed_kmh: np.ndarray  # (n,)
+    shaft_hz: np.ndarray  # (4,)
+    position_m: float  # distance run at the end of the window
+    truth: dict[str, list[dict[str, Any]]]
+
+    @property
+    def n_samples(self) -> int:
+        return self.accel_vertical.shape[1]
+
+    @property
+    def time_s(self) -> np.ndarray:
+        return self.t0_s + np.arange(self.n_samples) / self.fs_hz
+
+
+def _profile_arrays(
+    profile: SpeedProfile, t0_s: float, x0_m: float
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    t = np.array([t0_s + p.time_s for p in profile.points])
+    v = np.array([p.speed_kmh * KMH for p in profile.points])
+    x = np.empty_like(t)
+    x[0] = x0_m
+    for i in range(1, len(t)):
+        x[i] = x[i - 1] + 0.5 * (v[i] + v[i - 1]) * (t[i] - t[i - 1])
+    return t, v, x
+
+
+def truth_of(scenario: Scenario) -> dict[str, list[dict[str, Any]]]:
+    """Per axlebox, its defects as plain data (empty list = healthy)."""
+    return {
+        name: [
+            {
+                "race": "outer" if d.race == Race.OUTER else "inner",
+                "width_m": d.width_m,
+                "depth_m": d.depth_m,
+                "angle_rad": d.angle_rad,
+                "row": d.row,
+            }
+            for d in scenario.defects.get(name, ())
+        ]
+        for name in AXLEBOX_NAMES
+    }
+
+
+class Simulation:
+    """The vehicle–track model of ``scenario``, at static equilibrium at t = 0."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        defects = [pack_defects(scenario.defects.get(name, ())) for name in AXLEBOX_NAMES]
+        self.assembled: AssembledModel = assemble(
+            scenario.vehicle,
+            scenario.track,
+            scenario.contact,
+            axlebox_connection.pack_params(scenario.vehicle.connection),
+            defects,
+        )
+        self._truth = truth_of(scenario)
+        self.dt_s = time_step_s(scenario.sensor)
+        self.fs_hz = scenario.sensor.sample_rate_hz
+        self.decimation = scenario.sensor.steps_per_sample
+        self._taps = anti_alias_taps(scenario.sensor)
+        self._delay_s = group_delay_s(scenario.sensor)
+        self._irregularity = make_irregularity(scenario.irregularity, scenario.seed)
+        self._scratch = make_scratch(self.assembled.model)
+        self._profile = _profile_arrays(scenario.speed, 0.0, 0.0)
+        self._counters = np.zeros(4, dtype=np.int64)
+        self._wheel = np.zeros(2 * N_WHEELS)
+        self._raw = np.zeros(N_CHANNELS)
+        n_taps = len(self._taps)
+        self._ring = np.zeros((N_CHANNELS, 2 * n_taps))
+        self._spin_sum = np.zeros(4)
+        self._grid_for(0.0, 0.0)
+        self.x = static_equilibrium(
+            self.assembled, self._scratch, 0.0, self._irr, self._irr_x0, IRREGULARITY_STEP_M
+        )
+        self.v = np.zeros_like(self.x)
+        speed0 = self._profile[1][0]
+        m = self.assembled.model
+        for w in range(4):
+            self.v[m.dof[m.ws_body[w], 4]] = speed0 / m.wheel_radius
+        self.a = np.zeros_like(self.x)
+        self.a_prev = np.zeros_like(self.x)
+        self._evaluate_initial_acceleration()
+
+    @property
+    def time_s(self) -> float:
+        return float(self._counters[0] * self.dt_s)
+
+    def _reference(self, t_s: float) -> tuple[float, float, float]:
+        return reference_motion(*self._profile, t_s)
+
+    def _grid_for(self, x_start_m: float, x_end_m: float) -> None:
+        x0 = x_start_m - IRREGULARITY_MARGIN_M
+        n = math.ceil((x_end_m - x0 + IRREGULARITY_MARGIN_M) / IRREGULARITY_STEP_M) + 4
+        self._irr = np.ascontiguousarray(self._irregularity.rails_m(x0, IRREGULARITY_STEP_M, n))
+        self._irr_x0 = x0
+
+    def _evaluate_initial_acceleration(self) -> None:
+        x_ref, speed, acc_ref = self._reference(self.time_s)
+        m = self.assembled.model
+        accelerations(
+            m,
+            self.x,
+            self.v,
+            x_ref,
+            speed,
+            acc_ref,
+            self._irr,
+            self._irr_x0,
+            IRREGULARITY_STEP_M,
+            self._scratch,
+            self._wheel,
+            self.a,
+        )
+        record_raw(m, self.a, acc_ref, self._wheel, self._raw)
+        self._ring[:, :] = self._raw[:, None]
+
+    def set_speed_profile(self, profile: SpeedProfile) -> None:
+        """Follow ``profile`` from now on (its times relative to now, its start = current speed)."""
+        x_ref, speed, _ = self._reference(self.time_s)
+        start = profile.points[0].speed_kmh
+        if abs(start - speed / KMH) > 0.5:
+            raise ValueError(
+                f"the new speed profile starts at {start} km/h but the train runs at "
+                f"{speed / KMH:.1f} km/h: start it at the current speed"
+            )
+        self._profile = _profile_arrays(profile, self.time_s, x_ref)
+
+    def advance(self, duration_s: float) -> Window:
+        """Integrate ``duration_s`` (rounded to whole samples) and return its window."""
+        n_out = round(duration_s * self.fs_hz)
+        if n_out < 1:
+            raise ValueError(f"window too short: {duration_s} s is under one sample")
+        t_start = self.time_s
+        t_end = t_start + n_out * self.decimation * self.dt_s
+        self._grid_for(self._reference(t_start)[0], self._reference(t_end)[0])
+        channels = np.empty((N_CHANNELS, n_out))
+        speed = np.empty(n_out)
+        self._spin_sum[:] = 0.0
+        finite = integrate_window(
+            self.assembled.model,
+            self._scratch,
+            self.x,
+            self.v,
+            self.a,
+            self.a_prev,
+            self._counters,
+            self.dt_s,
+            n_out,
+            self.decimation,
+            *self._profile,
+            self._irr,
+            self._irr_x0,
+            IRREGULARITY_STEP_M,
+            self._taps,
+            self._ring,
+            self._wheel,
+            self._raw,
+            channels,
+            speed,
+            self._spin_sum,
+        )
+        if not finite:
+            raise RuntimeError(f"the simulation diverged before t = {self.time_s:.4f} s")
+        shaft_hz = self._spin_sum / (n_out * self.decimation) / (2 * math.pi)
+        n = N_WHEELS
+        return Window(
+            t0_s=t_start + self.decimation * self.dt_s - self._delay_s,
+            fs_hz=self.fs_hz,
+            axlebox_names=AXLEBOX_NAMES,
+            accel_vertical=channels[0:n],
+            accel_lateral=channels[n : 2 * n],
+            accel_longitudinal=channels[2 * n : 3 * n],
+            wheel_rail_forces=channels[3 * n : 4 * n],
+            wheel_rail_lateral=channels[4 * n : 5 * n],
+            speed_kmh=speed / KMH,
+            shaft_hz=shaft_hz,
+            position_m=float(self._reference(self.time_s)[0]),
+            truth=self._truth,
+        )
+
+    def windows(self, window_s: float) -> Iterator[Window]:
+        """Windows of ``window_s`` forever, or until the scenario's duration (last one shorter)."""
+        duration = self.scenario.duration_s
+        while duration is None or self.time_s < duration - 0.5 / self.fs_hz:
+            length = window_s if duration is None else min(window_s, duration - self.time_s)
+            yield self.advance(length)
+
+    @property
+    def started(self) -> bool:
+        return bool(self._counters[STARTED])

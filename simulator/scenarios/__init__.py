@@ -1,0 +1,1 @@
+"""Named example scenarios (package data): load them with ``load_scenario(name)``."""

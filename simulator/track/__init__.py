@@ -1,0 +1,1 @@
+"""Flexible slab track: modal rails, slabs on CA mortar, and the irregularity of the line."""

@@ -1,0 +1,73 @@
+"""Parameters of one traction–gear transmission (design §2, §8), SI units.
+
+The elastic connections (motor mounts frame–motor, gearbox hanger frame–gearbox, gearbox
+bearings gearbox–axle, pinion bearings pinion–gearbox) are linear three-axis
+spring–dampers: they are rows of the vehicle's suspension table
+(``simulator.vehicle.suspension``), so only their values live here. Values marked
+*(assumed)* have no public source at hand.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from simulator.transmission.coupling import FlexibleCoupling
+from simulator.transmission.gear_mesh import HelicalGearPair
+from simulator.transmission.motor_torque import RunningResistance, TractionMotorControl
+
+
+@dataclass(frozen=True)
+class ElasticMount:
+    """Linear spring–damper, (x, y, z) stiffness N/m and damping N·s/m."""
+
+    stiffness_n_m: tuple[float, float, float]
+    damping_n_s_m: tuple[float, float, float]
+
+    def __post_init__(self) -> None:
+        if len(self.stiffness_n_m) != 3 or len(self.damping_n_s_m) != 3:
+            raise ValueError("a mount needs three stiffness and three damping values")
+        if min(self.stiffness_n_m) < 0 or min(self.damping_n_s_m) < 0:
+            raise ValueError("mount stiffness and damping must be >= 0")
+
+
+@dataclass(frozen=True)
+class TractionMotor:
+    stator_mass_kg: float = 650.0
+    rotor_inertia_kg_m2: float = 8.0  # assumed
+    mounts: ElasticMount = ElasticMount((10e6, 10e6, 10e6), (20e3, 20e3, 20e3))  # damping assumed
+
+
+@dataclass(frozen=True)
+class Pinion:
+    mass_kg: float = 30.0
+    roll_inertia_kg_m2: float = 0.10  # assumed
+    spin_inertia_kg_m2: float = 0.15  # assumed: 30 kg disc of the pitch radius ≈ 0.09 m
+    bearings: ElasticMount = ElasticMount((5e8, 3e8, 5e8), (5e3, 5e3, 5e3))  # assumed (3–5)
+
+
+@dataclass(frozen=True)
+class Gearbox:
+    mass_kg: float = 450.0
+    pitch_inertia_kg_m2: float = 40.0  # assumed
+    hanger: ElasticMount = ElasticMount((0.0, 0.0, 5e6), (0.0, 0.0, 10e3))  # damping assumed
+    bearings: ElasticMount = ElasticMount((8e8, 4e8, 8e8), (8e3, 8e3, 8e3))  # assumed (1–2)
+
+
+@dataclass(frozen=True)
+class TransmissionParameters:
+    """One motored wheelset's transmission."""
+
+    motor: TractionMotor = field(default_factory=TractionMotor)
+    pinion: Pinion = field(default_factory=Pinion)
+    gearbox: Gearbox = field(default_factory=Gearbox)
+    coupling: FlexibleCoupling = field(default_factory=FlexibleCoupling)
+    gears: HelicalGearPair = field(default_factory=HelicalGearPair)
+    control: TractionMotorControl = field(default_factory=TractionMotorControl)
+    resistance: RunningResistance = field(default_factory=RunningResistance)
+
+    def __post_init__(self) -> None:
+        if abs(self.control.gear_ratio - self.gears.gear_ratio) > 1e-12:
+            raise ValueError(
+                f"controller gear ratio {self.control.gear_ratio} differs from the gears' "
+                f"{self.gears.gear_ratio}"
+            )

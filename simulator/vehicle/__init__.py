@@ -1,0 +1,1 @@
+"""The motor car: bodies and their DOF, suspensions, the axlebox–journal connection."""

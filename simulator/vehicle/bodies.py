@@ -1,0 +1,147 @@
+"""Bodies of the car, their DOF and the index map of the state vector.
+
+Every rigid body has up to six DOF in the fixed column order (x, y, z, roll φ, pitch β,
+yaw ψ); a wheelset's pitch column is its spin (rolling) angle. A body lacking a DOF has −1
+in that column. The state vector is the vehicle DOF in body order, then the track blocks;
+new bodies (traction motor, gearbox, pinion of part 2) are added to ``car_bodies`` and get
+indices without touching the force evaluation of the others.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from simulator.parameters import VehicleParameters
+
+COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw")
+X, Y, Z, ROLL, PITCH, YAW = range(6)
+SPIN = PITCH  # a wheelset's pitch column holds its spin angle
+
+AXLEBOX_NAMES = tuple(f"W{w + 1}-{side}" for w in range(4) for side in ("L", "R"))
+
+
+@dataclass(frozen=True)
+class Body:
+    """A rigid body: name, which of the six DOF it has, mass and inertias (kg, kg·m²)."""
+
+    name: str
+    kind: str
+    dof: tuple[bool, bool, bool, bool, bool, bool]
+    mass_kg: float
+    inertia_kg_m2: tuple[float, float, float]  # roll, pitch (or spin), yaw
+    position_m: tuple[float, float, float]  # nominal CG from the car centre at rail level
+
+
+def car_bodies(vehicle: VehicleParameters) -> list[Body]:
+    """Carbody, 2 bogie frames, 4 wheelsets, 8 axleboxes (wheelsets numbered from the front)."""
+    c, f, w, a = vehicle.carbody, vehicle.frame, vehicle.wheelset, vehicle.axlebox
+    all6 = (True,) * 6
+    bodies = [
+        Body(
+            "carbody",
+            "carbody",
+            all6,
+            c.mass_kg,
+            (c.roll_inertia_kg_m2, c.pitch_inertia_kg_m2, c.yaw_inertia_kg_m2),
+            (0.0, 0.0, c.cg_height_m),
+        )
+    ]
+    bogie_x = (vehicle.half_bogie_spacing_m, -vehicle.half_bogie_spacing_m)
+    for i, xb in enumerate(bogie_x):
+        bodies.append(
+            Body(
+                f"frame{i + 1}",
+                "frame",
+                all6,
+                f.mass_kg,
+                (f.roll_inertia_kg_m2, f.pitch_inertia_kg_m2, f.yaw_inertia_kg_m2),
+                (xb, 0.0, f.cg_height_m),
+            )
+        )
+    for i, xw in enumerate(wheelset_positions_m(vehicle)):
+        bodies.append(
+            Body(
+                f"wheelset{i + 1}",
+                "wheelset",
+                all6,
+                w.mass_kg,
+                (w.roll_inertia_kg_m2, w.spin_inertia_kg_m2, w.yaw_inertia_kg_m2),
+                (xw, 0.0, w.wheel_radius_m),
+            )
+        )
+    for k, name in enumerate(AXLEBOX_NAMES):
+        xw = wheelset_positions_m(vehicle)[k // 2]
+        side = 1.0 if k % 2 == 0 else -1.0
+        bodies.append(
+            Body(
+                f"axlebox {name}",
+                "axlebox",
+                (True, True, True, False, True, False),
+                a.mass_kg,
+                (0.0, a.pitch_inertia_kg_m2, 0.0),
+                (xw, side * w.journal_half_span_m, w.wheel_radius_m),
+            )
+        )
+    return bodies
+
+
+def wheelset_positions_m(vehicle: VehicleParameters) -> tuple[float, float, float, float]:
+    """Longitudinal positions of wheelsets 1–4 from the car centre (front first), m."""
+    b, w = vehicle.half_bogie_spacing_m, vehicle.half_wheelbase_m
+    return (b + w, b - w, -b + w, -b - w)
+
+
+@dataclass(frozen=True)
+class IndexMap:
+    """Where every DOF lives in the state vector."""
+
+    bodies: tuple[Body, ...]
+    dof_table: np.ndarray  # (n_bodies, 6) int64, −1 where absent
+    n_vehicle: int
+    track_blocks: dict[str, tuple[int, int]]  # name → (start, length)
+
+    @property
+    def size(self) -> int:
+        return self.n_vehicle + sum(length for _, length in self.track_blocks.values())
+
+    def body_index(self, name: str) -> int:
+        for i, body in enumerate(self.bodies):
+            if body.name == name:
+                return i
+        raise KeyError(f"no body named {name!r}")
+
+    def indices_of_kind(self, kind: str, column: int) -> np.ndarray:
+        """State indices of ``column`` for every body of ``kind``."""
+        rows = [i for i, b in enumerate(self.bodies) if b.kind == kind]
+        return self.dof_table[rows, column]
+
+    def labels(self) -> list[str]:
+        """One label per state entry, e.g. 'carbody.z', 'rail-left-vertical[3]'."""
+        out = [""] * self.size
+        for i, body in enumerate(self.bodies):
+            for col, name in enumerate(COLUMNS):
+                if self.dof_table[i, col] >= 0:
+                    out[self.dof_table[i, col]] = f"{body.name}.{name}"
+        for name, (start, length) in self.track_blocks.items():
+            for j in range(length):
+                out[start + j] = f"{name}[{j}]"
+        return out
+
+
+def build_index_map(bodies: list[Body], track_blocks: list[tuple[str, int]]) -> IndexMap:
+    """Number the DOF of ``bodies`` in order, then the named track blocks."""
+    table = np.full((len(bodies), 6), -1, dtype=np.int64)
+    n = 0
+    for i, body in enumerate(bodies):
+        for col in range(6):
+            if body.dof[col]:
+                table[i, col] = n
+                n += 1
+    blocks: dict[str, tuple[int, int]] = {}
+    start = n
+    for name, length in track_blocks:
+        blocks[name] = (start, length)
+        start += length
+    return IndexMap(tuple(bodies), table, n, blocks)

@@ -1,0 +1,124 @@
+"""One simulated car of a train: the simulator's model driven through the planned windows.
+
+Only the windows are simulated, not the time between them (a sensor sending 1 s every
+10 s needs a tenth of the run simulated). Within a window the speed is constant, the
+route's speed at mid-window. While the speed and the defects stay the same (cruising) the
+model runs on from window to window; when the speed changes by more than
+``SPEED_STEP_M_S`` or a growing defect reaches its next ``WIDTH_STEP_M`` step, the model
+is built afresh at the new state (the simulator fixes the defects at construction and its
+speed changes must be continuous, which a jump of one period's acceleration is not) and
+``SETTLE_S`` of it is discarded before the window. A train of several cars simulates the
+same car model once per car, each with its own seed (track irregularity and roller slip).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from simulator.bearing.defects import Race, RacewayDefect
+from simulator.parameters import IrregularityParameters, SensorParameters, SpeedProfile
+from simulator.run import Simulation
+from simulator.scenario import Scenario
+from simulator.worker.assets import simulator_axlebox
+from simulator.worker.fleet import KMH_PER_M_S, DefectSpec, Fleet, TrainSpec
+from simulator.worker.schedule import PlannedWindow, defect_width_at
+
+SPEED_STEP_M_S = 0.5 / KMH_PER_M_S
+WIDTH_STEP_M = 0.1e-3
+SETTLE_S = 0.1
+SEED_STRIDE_PER_CAR = 1000
+
+
+def car_seed(train: TrainSpec, car: int) -> int:
+    """Seed of car ``car`` of ``train``: distinct per car and per train."""
+    return train.seed * SEED_STRIDE_PER_CAR + car
+
+
+def car_defects(train: TrainSpec, car: int) -> dict[str, DefectSpec]:
+    """The train's defects on car ``car``, by simulator axlebox name (``W1-L``…)."""
+    prefix = f"C{car}-"
+    return {
+        simulator_axlebox(d.axlebox.removeprefix(prefix)): d
+        for d in train.defects
+        if d.axlebox.startswith(prefix)
+    }
+
+
+def scenario_for(
+    fleet: Fleet, train: TrainSpec, car: int, speed_m_s: float, widths_m: dict[str, float]
+) -> Scenario:
+    """The simulator scenario of one car at constant ``speed_m_s``: the fleet's track and
+    sensor, the train's wheels and seed, the defects present with these widths (m)."""
+    track = fleet.track
+    if track.irregularity_csv is not None:
+        irregularity = IrregularityParameters(kind="csv", csv_path=str(track.irregularity_csv))
+    else:
+        irregularity = IrregularityParameters(kind="fra", fra_class=track.irregularity_class or 6)
+    base = Scenario()
+    vehicle = dataclasses.replace(
+        base.vehicle,
+        wheelset=dataclasses.replace(base.vehicle.wheelset, wheel_radius_m=train.wheel_radius_m),
+    )
+    specs = car_defects(train, car)
+    defects = {
+        name: (RacewayDefect(Race.OUTER if specs[name].race == "outer" else Race.INNER, width),)
+        for name, width in widths_m.items()
+    }
+    return dataclasses.replace(
+        base,
+        name=f"{fleet.name}/{train.id}/C{car}",
+        vehicle=vehicle,
+        irregularity=irregularity,
+        sensor=SensorParameters(sample_rate_hz=fleet.sensor.sample_rate_hz),
+        speed=SpeedProfile.constant(speed_m_s * KMH_PER_M_S),
+        seed=car_seed(train, car),
+        defects=defects,
+    )
+
+
+class CarSimulation:
+    """The model of one car, advanced from planned window to planned window."""
+
+    def __init__(self, fleet: Fleet, train: TrainSpec, car: int) -> None:
+        self.fleet, self.train, self.car = fleet, train, car
+        self.defects = car_defects(train, car)
+        self.simulation: Simulation | None = None
+        self.state: tuple[float, tuple[float | None, ...]] | None = None
+
+    def model_state(self, planned: PlannedWindow) -> tuple[float, tuple[float | None, ...]]:
+        """Speed (m/s) and defect widths (m, None = absent, quantised to ``WIDTH_STEP_M``)."""
+        widths = []
+        for spec in self.defects.values():
+            width = defect_width_at(spec, planned.t0_s)
+            widths.append(None if width is None else round(width / WIDTH_STEP_M) * WIDTH_STEP_M)
+        return planned.speed_m_s, tuple(widths)
+
+    def _needs_new_model(self, state: tuple[float, tuple[float | None, ...]]) -> bool:
+        if self.state is None:
+            return True
+        speed, widths = state
+        return abs(speed - self.state[0]) > SPEED_STEP_M_S or widths != self.state[1]
+
+    def simulate(self, planned: PlannedWindow) -> tuple[float, dict[str, np.ndarray]]:
+        """The window ``planned``: its sample rate (Hz) and the vertical acceleration (m/s²)
+        of each axlebox by simulator name."""
+        state = self.model_state(planned)
+        if self.simulation is None or self._needs_new_model(state):
+            speed, widths = state
+            present = {
+                name: width
+                for name, width in zip(self.defects, widths, strict=True)
+                if width is not None
+            }
+            scenario = scenario_for(self.fleet, self.train, self.car, speed, present)
+            self.simulation = Simulation(scenario)
+            self.simulation.advance(SETTLE_S)
+            self.state = state
+        window = self.simulation.advance(self.fleet.sensor.window_s)
+        signals = {
+            name: np.ascontiguousarray(window.accel_vertical[i], dtype=np.float32)
+            for i, name in enumerate(window.axlebox_names)
+        }
+        return window.fs_hz, signals

@@ -1,0 +1,142 @@
+"""Talking to the backend over HTTP: registration and window posts, with retries.
+
+Transient failures (connection errors, timeouts, 429 and 5xx) are retried with capped
+exponential backoff, delay_k = min(max_delay, base · 2^k) · U(0.5, 1), until the stop event
+is set; the window stays on disk meanwhile. The window id makes a re-send idempotent: the
+backend answers 200 for a window it already stored. Any other 4xx is permanent for that
+window (it is set aside and counted as failed) or, at registration, fatal.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+import random
+import threading
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import httpx
+
+from simulator.worker.disk_queue import SensorWindow
+
+log = logging.getLogger("axlewatch.worker")
+
+RETRYABLE_STATUS = frozenset({429, 500, 502, 503, 504})
+
+
+class BackendRefused(Exception):
+    """The backend refused a request for good (4xx other than 429); the message says why."""
+
+    def __init__(self, status: int, message: str) -> None:
+        super().__init__(f"HTTP {status}: {message}")
+        self.status = status
+
+
+class Stopped(Exception):
+    """The stop event was set while waiting to retry."""
+
+
+class Outcome(enum.Enum):
+    """Result of posting one window."""
+
+    STORED = "stored"  # 201: new window diagnosed and stored
+    DUPLICATE = "duplicate"  # 200: the backend had it already (an idempotent re-send)
+
+
+@dataclass(frozen=True)
+class RetryPolicy:
+    """Backoff between attempts: base_s · 2^k capped at max_s, times a jitter in [0.5, 1]."""
+
+    base_s: float = 0.5
+    max_s: float = 30.0
+    timeout_s: float = 60.0
+
+    def delay_s(self, attempt: int) -> float:
+        return min(self.max_s, self.base_s * 2.0**attempt) * random.uniform(0.5, 1.0)
+
+
+def error_message(response: httpx.Response) -> str:
+    """The ``error.message`` of an API error body, or the start of the body."""
+    try:
+        body = response.json()
+        error = body["error"]
+        details = "; ".join(f"{d['field']}: {d['message']}" for d in error.get("details") or [])
+        return error["message"] + (f" ({details})" if details else "")
+    except (ValueError, KeyError, TypeError):
+        return response.text[:200]
+
+
+class BackendClient:
+    """HTTP client of one worker: ``X-API-Key`` on every request, retries on transient errors."""
+
+    def __init__(
+        self,
+        base_url: str,
+        api_key: str,
+        stop: threading.Event,
+        policy: RetryPolicy | None = None,
+        on_retry: Callable[[str], None] | None = None,
+    ) -> None:
+        self.policy = policy or RetryPolicy()
+        self.stop = stop
+        self.on_retry = on_retry
+        self.http = httpx.Client(
+            base_url=base_url.rstrip("/"),
+            headers={"X-API-Key": api_key},
+            timeout=self.policy.timeout_s,
+        )
+
+    def close(self) -> None:
+        self.http.close()
+
+    def _request(self, method: str, url: str, **kwargs: Any) -> httpx.Response:
+        """Send until the backend answers something other than a transient failure."""
+        attempt = 0
+        while True:
+            try:
+                response = self.http.request(method, url, **kwargs)
+                if response.status_code not in RETRYABLE_STATUS:
+                    return response
+                reason = f"HTTP {response.status_code}: {error_message(response)}"
+            except httpx.TransportError as exc:
+                reason = f"{type(exc).__name__}: {exc}"
+            delay = self.policy.delay_s(attempt)
+            if attempt == 0 or attempt % 10 == 0:
+                log.warning("%s %s failed (%s); retrying in %.1f s", method, url, reason, delay)
+            if self.on_retry:
+                self.on_retry(reason)
+            attempt += 1
+            if self.stop.wait(delay):
+                raise Stopped(reason)
+
+    def ensure(self, path: str, body: dict[str, Any]) -> int:
+        """Create-if-missing ``POST``: 201 created or 200 identical exists; else refused."""
+        response = self._request("POST", path, json=body)
+        if response.status_code in (200, 201):
+            return response.status_code
+        raise BackendRefused(response.status_code, error_message(response))
+
+    def post_window(self, window: SensorWindow) -> Outcome:
+        """``POST /api/v1/windows`` with the binary encoding (float32 LE body, query metadata)."""
+        params = {
+            "window_id": window.window_id,
+            "axlebox_id": window.axlebox_id,
+            "recorded_at": window.recorded_at,
+            "sample_rate_hz": repr(window.sample_rate_hz),
+            "speed_kmh": f"{window.speed_kmh:.6g}",
+            "unit": "m/s2",
+        }
+        response = self._request(
+            "POST",
+            "/api/v1/windows",
+            params=params,
+            content=window.samples.astype("<f4").tobytes(),
+            headers={"Content-Type": "application/octet-stream"},
+        )
+        if response.status_code == 201:
+            return Outcome.STORED
+        if response.status_code == 200:
+            return Outcome.DUPLICATE
+        raise BackendRefused(response.status_code, error_message(response))

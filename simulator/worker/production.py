@@ -1,0 +1,173 @@
+"""Simulation processes: each simulates some cars and fills their on-disk queues.
+
+A process takes a share of the fleet's cars (round-robin), simulates window after window
+for all of them and writes each axlebox window to its car's queue. It runs ahead of the
+run clock (up to ``lookahead_s`` in real time, without limit in ``--fast``) and waits
+while a queue is full, so a slow backend slows the simulation instead of losing windows.
+Counters and the "done" flags live in shared memory for the progress line.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import multiprocessing.sharedctypes
+import multiprocessing.synchronize
+import os
+import signal
+import threading
+import time
+import uuid
+from dataclasses import dataclass
+from pathlib import Path
+
+from simulator.worker.assets import backend_axlebox_id
+from simulator.worker.disk_queue import DiskQueue, QueueFull, SensorWindow
+from simulator.worker.fleet import KMH_PER_M_S, Fleet
+from simulator.worker.pacing import RunClock, wait_until
+from simulator.worker.schedule import planned_windows
+
+log = logging.getLogger("axlewatch.worker")
+
+# Per car, in the shared counters array: windows simulated, run time simulated (s), done flag.
+SIMULATED, RUN_S, DONE = range(3)
+N_COUNTERS = 3
+
+
+@dataclass(frozen=True)
+class CarUnit:
+    """One simulated car of one train, and where its windows are queued."""
+
+    index: int  # position in the shared counters
+    train_index: int
+    car: int  # 1..n
+    queue_dir: Path
+
+
+@dataclass(frozen=True)
+class ProductionPlan:
+    """Everything a simulation process needs (picklable, for spawned processes)."""
+
+    fleet: Fleet
+    clock: RunClock
+    units: tuple[CarUnit, ...]
+    max_queued_per_car: int
+    lookahead_s: float
+    start_index: int = 0
+
+
+def queue_dir(root: Path, train_id: str, car: int) -> Path:
+    """The queue directory of one car: ``root/{train}-C{car}``."""
+    return root / f"{train_id}-C{car}"
+
+
+def put_waiting(queue: DiskQueue, window: SensorWindow, stop: threading.Event) -> bool:
+    """Append to ``queue``, waiting while it is full; False if ``stop`` is set meanwhile."""
+    while True:
+        try:
+            queue.put(window)
+            return True
+        except QueueFull:
+            if stop.wait(0.2):
+                return False
+
+
+def produce(plan: ProductionPlan, stop: threading.Event, counters: mp.sharedctypes.Array) -> None:
+    """Simulate the plan's cars window by window into their queues until done or ``stop``."""
+    from simulator.worker.car_simulation import CarSimulation
+
+    fleet, clock, sensor = plan.fleet, plan.clock, plan.fleet.sensor
+    simulations = {
+        u.index: CarSimulation(fleet, fleet.trains[u.train_index], u.car) for u in plan.units
+    }
+    queues = {u.index: DiskQueue(u.queue_dir, plan.max_queued_per_car) for u in plan.units}
+    try:
+        for planned in planned_windows(fleet, plan.start_index):
+            due = clock.posix_s(planned.t0_s + sensor.window_s)
+            if clock.realtime and not wait_until(due - plan.lookahead_s, stop):
+                return
+            for unit in plan.units:
+                if stop.is_set():
+                    return
+                train = fleet.trains[unit.train_index]
+                fs_hz, signals = simulations[unit.index].simulate(planned)
+                for name, samples in signals.items():
+                    window = SensorWindow(
+                        window_id=str(uuid.uuid4()),
+                        axlebox_id=backend_axlebox_id(train.id, unit.car, name),
+                        recorded_at=clock.iso(planned.t0_s),
+                        sample_rate_hz=fs_hz,
+                        speed_kmh=planned.speed_m_s * KMH_PER_M_S,
+                        due_at=due,
+                        run_t_s=planned.t0_s,
+                        samples=samples,
+                    )
+                    if not put_waiting(queues[unit.index], window, stop):
+                        return
+                with counters.get_lock():
+                    base = unit.index * N_COUNTERS
+                    counters[base + SIMULATED] += len(signals)
+                    counters[base + RUN_S] = planned.t0_s + sensor.window_s
+    finally:
+        with counters.get_lock():
+            for unit in plan.units:
+                counters[unit.index * N_COUNTERS + DONE] = 1.0
+
+
+def watch_parent(parent_pid: int, stop: mp.synchronize.Event) -> None:
+    """Set ``stop`` if the parent process goes away (killed without a clean stop)."""
+    while not stop.wait(1.0):
+        if os.getppid() != parent_pid:
+            stop.set()
+
+
+def process_main(
+    plan: ProductionPlan, stop: mp.synchronize.Event, counters: object, parent_pid: int
+) -> None:
+    """Entry point of a spawned simulation process: the parent handles the signals."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)
+    threading.Thread(target=watch_parent, args=(parent_pid, stop), daemon=True).start()
+    started = time.monotonic()
+    produce(plan, stop, counters)  # type: ignore[arg-type]
+    log.debug("simulation process done in %.1f s", time.monotonic() - started)
+
+
+class SimulationProcesses:
+    """The simulation processes of a run (spawned), cars shared round-robin among them."""
+
+    def __init__(self, plans: list[ProductionPlan], counters: mp.sharedctypes.Array) -> None:
+        context = mp.get_context("spawn")
+        self.counters = counters
+        self.stop_event = context.Event()
+        self.processes = [
+            context.Process(
+                target=process_main,
+                args=(plan, self.stop_event, counters, os.getpid()),
+                name=f"simulate-{k}",
+                daemon=True,
+            )
+            for k, plan in enumerate(plans)
+        ]
+        for process in self.processes:
+            process.start()
+
+    def car_done(self, unit: CarUnit) -> bool:
+        """True once no more windows will come for ``unit`` (finished, stopped or crashed)."""
+        if self.counters[unit.index * N_COUNTERS + DONE] > 0:
+            return True
+        return not any(p.is_alive() for p in self.processes)
+
+    def failed(self) -> int:
+        """How many processes ended with an error."""
+        return sum(p.exitcode not in (0, None) for p in self.processes)
+
+    def stop(self, timeout_s: float = 5.0) -> None:
+        """Ask every process to end; terminate those still busy after ``timeout_s``."""
+        self.stop_event.set()
+        deadline = time.monotonic() + timeout_s
+        for process in self.processes:
+            process.join(max(0.0, deadline - time.monotonic()))
+            if process.is_alive():
+                process.terminate()
+                process.join()

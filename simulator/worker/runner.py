@@ -1,0 +1,221 @@
+"""One worker run: register the fleet, simulate in processes, deliver, report, stop cleanly.
+
+The main process registers the trains (create-if-missing), starts the simulation
+processes (at most one per core, cars shared round-robin), runs one sender thread per car
+and logs a progress line every ``progress_s``. ``signals.request_stop()`` (SIGINT/SIGTERM)
+stops the simulation, delivers what is already due for up to ``flush_timeout_s`` and keeps
+anything left in the on-disk queue, which the next start sends first.
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing as mp
+import os
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from simulator.worker.assets import fleet_body, train_body
+from simulator.worker.delivery import BackendClient, BackendRefused, RetryPolicy, Stopped
+from simulator.worker.disk_queue import SUFFIX, DiskQueue
+from simulator.worker.fleet import Fleet
+from simulator.worker.pacing import RunClock
+from simulator.worker.production import (
+    N_COUNTERS,
+    RUN_S,
+    SIMULATED,
+    CarUnit,
+    ProductionPlan,
+    SimulationProcesses,
+    queue_dir,
+)
+from simulator.worker.progress import DeliveryStats, Snapshot, progress_line
+from simulator.worker.sender import StopSignal, deliver
+
+log = logging.getLogger("axlewatch.worker")
+
+
+@dataclass(frozen=True)
+class WorkerOptions:
+    """How to run: where the backend is, pacing, queue bound, processes, stop timings."""
+
+    backend_url: str
+    api_key: str
+    queue_root: Path
+    fast: bool = False
+    max_queued: int = 4000  # axlebox windows on disk over all cars (about 100 kB each)
+    processes: int = 0  # 0: one per core, at most one per car
+    lookahead_s: float = 60.0
+    progress_s: float = 10.0
+    flush_timeout_s: float = 30.0
+    drain_only: bool = False
+    retry: RetryPolicy = field(default_factory=RetryPolicy)
+
+
+@dataclass(frozen=True)
+class RunSummary:
+    """The end of a run: the final counters and whether it ran to its end."""
+
+    snapshot: Snapshot
+    completed: bool
+
+
+class FatalError(Exception):
+    """The run cannot go on (e.g. the backend refuses the key or the trains)."""
+
+
+def car_units(fleet: Fleet, queue_root: Path) -> list[CarUnit]:
+    """Every simulated car of the fleet, in train order."""
+    units = []
+    for t, train in enumerate(fleet.trains):
+        for car in range(1, train.cars + 1):
+            units.append(CarUnit(len(units), t, car, queue_dir(queue_root, train.id, car)))
+    return units
+
+
+def register_fleet(client: BackendClient, fleet: Fleet) -> None:
+    """Create the fleet and its trains where missing (retrying while the backend is down)."""
+    try:
+        client.ensure("/api/v1/fleets", fleet_body(fleet))
+        for train in fleet.trains:
+            status = client.ensure("/api/v1/trains", train_body(fleet, train))
+            log.info("train %s: %s", train.id, "registered" if status == 201 else "already known")
+    except BackendRefused as exc:
+        raise FatalError(f"the backend refused the fleet registration: {exc}") from exc
+
+
+def count_queued(units: list[CarUnit]) -> int:
+    """Windows waiting on disk over all cars."""
+    return sum(
+        sum(n.endswith(SUFFIX) for n in os.listdir(u.queue_dir))
+        for u in units
+        if u.queue_dir.is_dir()
+    )
+
+
+def production_plans(
+    fleet: Fleet, options: WorkerOptions, units: list[CarUnit]
+) -> list[ProductionPlan]:
+    """One plan per process: ``processes`` (default: the cores) capped at the car count."""
+    n = max(1, min(options.processes or os.cpu_count() or 1, len(units)))
+    clock = RunClock.start(fleet.duration_s, realtime=not options.fast)
+    per_car = max(1, options.max_queued // len(units))
+    return [
+        ProductionPlan(fleet, clock, tuple(units[k::n]), per_car, options.lookahead_s)
+        for k in range(n)
+    ]
+
+
+class Run:
+    """The state of one run, shared by the senders and the progress line."""
+
+    def __init__(self, fleet: Fleet, options: WorkerOptions, signals: StopSignal) -> None:
+        self.fleet, self.options, self.signals = fleet, options, signals
+        self.started = time.monotonic()
+        self.stats = DeliveryStats()
+        self.units = car_units(fleet, options.queue_root)
+        self.counters = mp.get_context("spawn").Array("d", N_COUNTERS * len(self.units))
+        self.client = BackendClient(
+            options.backend_url,
+            options.api_key,
+            signals.abort,
+            options.retry,
+            on_retry=lambda reason: self.stats.add("retries"),
+        )
+
+    def snapshot(self) -> Snapshot:
+        values = list(self.counters)
+        return Snapshot(
+            simulated=int(sum(values[u.index * N_COUNTERS + SIMULATED] for u in self.units)),
+            run_s=max((values[u.index * N_COUNTERS + RUN_S] for u in self.units), default=0.0),
+            wall_s=time.monotonic() - self.started,
+            sent=self.stats.sent,
+            duplicates=self.stats.duplicates,
+            queued=count_queued(self.units),
+            failed=self.stats.failed,
+            discarded=self.stats.discarded,
+            retries=self.stats.retries,
+        )
+
+
+def run_worker(fleet: Fleet, options: WorkerOptions, signals: StopSignal) -> RunSummary:
+    """Run ``fleet`` against the backend until its end or a stop request."""
+    run = Run(fleet, options, signals)
+    try:
+        try:
+            register_fleet(run.client, fleet)
+        except Stopped:
+            return RunSummary(run.snapshot(), completed=False)
+        leftover = count_queued(run.units)
+        if leftover:
+            log.info("delivering %d windows left in %s first", leftover, options.queue_root)
+        per_car = max(1, options.max_queued // len(run.units))
+        queues = [DiskQueue(u.queue_dir, per_car) for u in run.units]
+        simulation = None
+        if not options.drain_only:
+            plans = production_plans(fleet, options, run.units)
+            simulation = SimulationProcesses(plans, run.counters)
+            log.info(
+                "%d simulation process(es) for %d car(s), %s",
+                len(plans),
+                len(run.units),
+                "as fast as possible" if options.fast else "in real time",
+            )
+        senders = [
+            threading.Thread(
+                target=deliver,
+                args=(
+                    queue,
+                    run.client,
+                    run.stats,
+                    signals,
+                    (lambda u=unit: simulation is None or simulation.car_done(u)),
+                ),
+                name=f"sender-{unit.queue_dir.name}",
+                daemon=True,
+            )
+            for queue, unit in zip(queues, run.units, strict=True)
+        ]
+        for sender in senders:
+            sender.start()
+        watch(run, senders, simulation)
+        failed = simulation.failed() if simulation else 0
+        if failed:
+            log.error("%d simulation process(es) failed (their errors are above)", failed)
+        completed = not signals.stop.is_set() and not failed
+        return RunSummary(run.snapshot(), completed)
+    finally:
+        run.client.close()
+
+
+def watch(
+    run: Run, senders: list[threading.Thread], simulation: SimulationProcesses | None
+) -> None:
+    """Log progress until the senders end; on a stop, end the simulation, then flush."""
+    options, signals = run.options, run.signals
+    next_report = time.monotonic() + options.progress_s
+    flush_deadline = float("inf")
+    while any(s.is_alive() for s in senders):
+        if signals.stop.is_set() and flush_deadline == float("inf"):
+            flush_deadline = time.monotonic() + options.flush_timeout_s
+            log.info(
+                "stopping: the simulation ends; delivering the windows already due "
+                "(at most %.0f s, the rest stays queued for the next start)",
+                options.flush_timeout_s,
+            )
+            if simulation:
+                simulation.stop()
+        if time.monotonic() > flush_deadline:
+            signals.abort.set()
+        if time.monotonic() >= next_report:
+            log.info("%s", progress_line(run.snapshot()))
+            next_report += options.progress_s
+        signals.abort.wait(0.1)
+    signals.abort.set()
+    for sender in senders:
+        sender.join()
+    if simulation:
+        simulation.stop()
+    log.info("%s", progress_line(run.snapshot()))

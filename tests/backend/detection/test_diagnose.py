@@ -1,0 +1,140 @@
+"""diagnose(): the synthetic defect model is found at the right frequency; bad input is refused."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from backend.detection import (
+    DetectionConfig,
+    DetectionError,
+    Diagnosis,
+    FaultOrders,
+    diagnose,
+    get_bearing,
+    shaft_rate_hz,
+)
+from backend.detection.envelope import whiten
+from backend.detection.kurtogram import fast_kurtogram
+from tests.backend.detection.signals import defect_signal
+
+FS = 25_600.0
+BEARING = get_bearing("axlebox-trb-130x240")
+SHAFT_HZ = shaft_rate_hz(300.0, 0.46)
+FREQS = BEARING.frequencies_hz(SHAFT_HZ)
+
+
+def window(fault: str, snr_db: float, seed: int = 0) -> np.ndarray:
+    fault_hz = FREQS["bpfi" if fault == "inner" else "bpfo"]
+    return defect_signal(FS, 1.0, fault_hz, SHAFT_HZ, snr_db, inner=fault == "inner", seed=seed)
+
+
+@pytest.mark.parametrize("fault", ["outer", "inner"])
+def test_defect_is_found_at_its_frequency_at_minus_5_db(fault: str) -> None:
+    name = "bpfi" if fault == "inner" else "bpfo"
+    for seed in range(5):
+        d = diagnose(window(fault, -5.0, seed), FS, SHAFT_HZ, BEARING)
+        assert (d.status, d.fault) == ("alarm", fault)
+        ind = d.indicators[name]
+        assert abs(ind.fundamental_hz / FREQS[name] - 1) <= 0.02
+        assert d.confidence > 0.999
+        assert d.band_hz[0] <= 4000 <= d.band_hz[1]
+
+
+@pytest.mark.parametrize("fault", ["outer", "inner"])
+def test_stated_sensitivity_minus_10_db_snr(fault: str) -> None:
+    """At -10 dB (impulse power / noise power) at least 8 of 10 windows raise the right alarm,
+    and none names the wrong race."""
+    found = [diagnose(window(fault, -10.0, seed), FS, SHAFT_HZ, BEARING) for seed in range(10)]
+    assert sum(d.fault == fault and d.status == "alarm" for d in found) >= 8
+    assert all(d.fault in (fault, "none") for d in found)
+
+
+def test_fixed_band_without_prewhitening_finds_the_outer_race_too() -> None:
+    config = DetectionConfig(band_hz=(3000.0, 5000.0), prewhiten=False)
+    d = diagnose(window("outer", -5.0), FS, SHAFT_HZ, BEARING, config)
+    assert (d.fault, d.band_source) == ("outer", "fixed")
+    assert d.band_hz[0] == pytest.approx(3000.0, abs=2) and d.band_hz[1] == pytest.approx(
+        5000, abs=2
+    )
+
+
+def test_kurtogram_picks_the_excited_resonance() -> None:
+    x = defect_signal(FS, 1.0, 100.0, 25.0, 0.0, resonance_hz=8000.0, mesh_to_impulse=0.0)
+    kurtogram = fast_kurtogram(np.fft.rfft(x), FS, x.size, 500.0, 500.0, 7.0)
+    assert kurtogram is not None
+    low, high = kurtogram.band_hz
+    assert low <= 8000.0 <= high and high - low <= 3200.0
+    assert kurtogram.best_kurtosis > 1.0
+
+
+def test_prewhitening_removes_a_gear_mesh_tone() -> None:
+    rng = np.random.default_rng(3)
+    t = np.arange(25_600) / FS
+    x = 50 * np.sin(2 * np.pi * 1000 * t) + rng.standard_normal(t.size)
+    w = np.abs(whiten(np.fft.rfft(x)))
+    assert np.allclose(w[1:], 1.0)
+
+
+def test_result_shape_and_json_safety() -> None:
+    d = diagnose(window("inner", -5.0), FS, SHAFT_HZ, BEARING)
+    assert isinstance(d, Diagnosis) and d.n_samples == 25_600 and d.fs == FS
+    assert set(d.indicators) == {"bpfo", "bpfi", "ftf", "bsf"}
+    for name in ("rms", "peak", "peak_to_peak", "crest_factor", "kurtosis", "skewness"):
+        assert math.isfinite(d.features[name]) and math.isfinite(d.features["band_" + name])
+    assert set(d.fault_frequencies_hz) == {"shaft", "ftf", "bsf", "bpfo", "bpfi"}
+    for spectrum in (d.spectrum, d.envelope_spectrum):
+        assert 16 <= spectrum.frequency_hz.size <= 2048
+        assert spectrum.frequency_hz.shape == spectrum.amplitude.shape
+        assert np.all(np.diff(spectrum.frequency_hz) > 0)
+    assert d.envelope_spectrum.frequency_hz[-1] >= 3 * FREQS["bpfi"]
+    data = d.to_dict()
+    text = json.dumps(data, allow_nan=False)
+    assert json.loads(text)["fault"] == "inner"
+    bpfi = data["indicators"]["bpfi"]
+    assert bpfi["exceeded"] is True and bpfi["margin"] == pytest.approx(
+        bpfi["score"] / bpfi["threshold"]
+    )
+
+
+def test_config_round_trip_and_unknown_keys() -> None:
+    config = DetectionConfig(band_hz=(1000.0, 4000.0), false_alarm_probability=1e-4)
+    assert DetectionConfig.from_dict(json.loads(json.dumps(config.to_dict()))) == config
+    with pytest.raises(DetectionError, match="unknown"):
+        DetectionConfig.from_dict({"treshold": 3})
+    with pytest.raises(DetectionError):
+        DetectionConfig(false_alarm_probability=0.0)
+
+
+@pytest.mark.parametrize(
+    ("x", "fs", "shaft", "bearing", "message"),
+    [
+        ([], FS, SHAFT_HZ, BEARING, "empty"),
+        (np.zeros(1000), FS, SHAFT_HZ, BEARING, "too short"),
+        (np.r_[np.zeros(25_599), np.nan], FS, SHAFT_HZ, BEARING, "NaN or infinite"),
+        (np.r_[np.zeros(25_599), np.inf], FS, SHAFT_HZ, BEARING, "NaN or infinite"),
+        (np.zeros(25_600), 0.0, SHAFT_HZ, BEARING, "sample rate"),
+        (np.zeros(25_600), FS, -3.0, BEARING, "shaft rate"),
+        (np.zeros(25_600), FS, math.nan, BEARING, "shaft rate"),
+        (np.zeros(25_600), 500.0, SHAFT_HZ, BEARING, "Nyquist"),
+        (np.zeros((2, 25_600)), FS, SHAFT_HZ, BEARING, "one-dimensional"),
+        (["a"] * 25_600, FS, SHAFT_HZ, BEARING, "array of numbers"),
+        (np.zeros(25_600), FS, SHAFT_HZ, "axlebox", "BearingGeometry or FaultOrders"),
+    ],
+)
+def test_bad_input_is_refused_clearly(
+    x: object, fs: float, shaft: float, bearing: object, message: str
+) -> None:
+    with pytest.raises(DetectionError, match=message):
+        diagnose(x, fs, shaft, bearing)  # type: ignore[arg-type]
+
+
+def test_band_above_nyquist_and_orders_as_bearing() -> None:
+    orders = FaultOrders(bpfo=9.16, bpfi=11.84, ftf=0.436, bsf=3.79)
+    d = diagnose(window("outer", -5.0), FS, SHAFT_HZ, orders)
+    assert d.fault == "outer"
+    with pytest.raises(DetectionError, match="Nyquist"):
+        diagnose(window("outer", 0), FS, SHAFT_HZ, orders, DetectionConfig(band_hz=(1e3, 2e4)))

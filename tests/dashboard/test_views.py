@@ -1,0 +1,79 @@
+"""Pure pieces of the pages: deep links, ordering, filters, ranges, evidence text."""
+
+from __future__ import annotations
+
+from datetime import UTC, datetime
+
+from dashboard.links import axlebox_href, axlebox_id_of_path, build_query, fleet_href, parse_query
+from dashboard.pages import alarms, axlebox, fleet
+
+
+def summary_item(axlebox_id: str, state: str, bpfo: float | None, seen: bool = True) -> dict:
+    return {
+        "axlebox_id": axlebox_id,
+        "state": state,
+        "last_window_at": "2026-12-12T06:00:00Z" if seen else None,
+        "indicators": None if bpfo is None else {"bpfo": bpfo, "bpfi": 1.0},
+    }
+
+
+def test_query_strings_round_trip_and_drop_empty_values() -> None:
+    query = build_query(window="w-1", start="2026-12-12T06:00:00Z", end=None, page="")
+    assert query.startswith("?") and "end" not in query and "page" not in query
+    assert parse_query(query) == {"window": "w-1", "start": "2026-12-12T06:00:00Z"}
+    assert parse_query("") == {} and parse_query(None) == {} and build_query(a=None) == ""
+
+
+def test_axlebox_links() -> None:
+    href = axlebox_href("T01-C1-B1-A1-L", window="abc")
+    assert href == "/axlebox/T01-C1-B1-A1-L?window=abc"
+    assert axlebox_id_of_path(href.split("?")[0]) == "T01-C1-B1-A1-L"
+    assert axlebox_id_of_path("/axlebox/") is None and axlebox_id_of_path("/alarms") is None
+    assert fleet_href(train="T01", state="alarm,warning") == "/?train=T01&state=alarm%2Cwarning"
+
+
+def test_fleet_lists_the_worst_first() -> None:
+    items = [
+        summary_item("ok-low", "ok", 1.0),
+        summary_item("never", "ok", None, seen=False),
+        summary_item("alarm-low", "alarm", 50.0),
+        summary_item("ok-high", "ok", 9.0),
+        summary_item("warning", "warning", 5.0),
+        summary_item("alarm-high", "alarm", 900.0),
+    ]
+    order = [i["axlebox_id"] for i in fleet.worst_first(items)]
+    assert order == ["alarm-high", "alarm-low", "warning", "ok-high", "ok-low", "never"]
+    assert fleet.item_state(items[1]) == "no data"
+
+
+def test_state_filter_values() -> None:
+    assert fleet.parse_states("alarm,warning") == ["alarm", "warning"]
+    assert fleet.parse_states("bogus") == ["alarm", "warning", "ok", "no data"]
+    assert fleet.parse_states(None) == ["alarm", "warning", "ok", "no data"]
+
+
+def test_time_range_presets_and_zoom() -> None:
+    now = datetime(2026, 12, 12, 6, 0, tzinfo=UTC)
+    assert axlebox.preset_range("24 h", now) == {"start": "2026-12-11T06:00:00Z", "end": None}
+    assert axlebox.preset_range("all", now) == {"start": None, "end": None}
+    zoom = {"xaxis3.range[0]": "2026-12-12 06:00:00", "xaxis3.range[1]": "2026-12-12 07:30:00.25"}
+    assert axlebox.zoomed_range(zoom) == {
+        "start": "2026-12-12T06:00:00Z",
+        "end": "2026-12-12T07:30:00.250000Z",
+    }
+    assert axlebox.zoomed_range({"autosize": True}) is None
+    assert axlebox.zoomed_range(None) is None
+    assert axlebox.range_text({"start": None, "end": None}) == "all history"
+
+
+def test_alarm_page_numbers_and_evidence() -> None:
+    assert alarms.page_of({"page": "3"}) == 2
+    assert alarms.page_of({"page": "x"}) == 0 and alarms.page_of({}) == 0
+    evidence = {
+        "confidence": 0.97,
+        "indicators": {
+            "bpfo": {"score": 123.4, "threshold": 30.0, "exceeded": True},
+            "bpfi": {"score": 2.0, "threshold": 40.0, "exceeded": False},
+        },
+    }
+    assert alarms.evidence_text(evidence) == "confidence 0.97; BPFO 123 > 30"

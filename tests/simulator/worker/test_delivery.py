@@ -1,0 +1,146 @@
+"""Delivery against a real backend on loopback: exactly once, in order, through an outage.
+
+The windows here are Gaussian noise written straight into the queue, so these tests check
+the delivery alone (HTTP, retries, the disk queue); the simulated ones are in test_run.py.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+import uuid
+from pathlib import Path
+
+import numpy as np
+
+from simulator.worker.delivery import BackendClient, Outcome, RetryPolicy
+from simulator.worker.disk_queue import DiskQueue, SensorWindow
+from simulator.worker.fleet import parse_fleet
+from simulator.worker.progress import DeliveryStats
+from simulator.worker.runner import register_fleet
+from simulator.worker.sender import StopSignal, deliver
+
+from .conftest import LiveBackend
+
+FAST_RETRY = RetryPolicy(base_s=0.05, max_s=0.2, timeout_s=10.0)
+FLEET = parse_fleet(
+    {
+        "name": "F1",
+        "duration_s": 60,
+        "route": [{"accelerate_to_kmh": 300}],
+        "trains": [{"id": "T01"}],
+    }
+)
+
+
+def noise_windows(
+    n: int, due_at: float = 0.0, axlebox: str = "T01-C1-B1-A1-L"
+) -> list[SensorWindow]:
+    rng = np.random.default_rng(n)
+    return [
+        SensorWindow(
+            window_id=str(uuid.uuid4()),
+            axlebox_id=axlebox,
+            recorded_at=f"2026-12-12T06:{i // 60:02d}:{i % 60:02d}.000000Z",
+            sample_rate_hz=25_600.0,
+            speed_kmh=300.0,
+            due_at=due_at,
+            run_t_s=float(i),
+            samples=rng.standard_normal(12_800).astype(np.float32),
+        )
+        for i in range(n)
+    ]
+
+
+def registered_client(backend: LiveBackend, signals: StopSignal) -> BackendClient:
+    client = BackendClient(backend.url, backend.keys["ingest"], signals.abort, FAST_RETRY)
+    register_fleet(client, FLEET)
+    return client
+
+
+def fill(path: Path, windows: list[SensorWindow]) -> DiskQueue:
+    queue = DiskQueue(path, max_windows=100)
+    for window in windows:
+        queue.put(window)
+    return queue
+
+
+def test_every_window_is_stored_once_in_order_and_a_resend_is_a_duplicate(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    signals, stats = StopSignal(), DeliveryStats()
+    client = registered_client(live_backend, signals)
+    windows = noise_windows(5)
+    queue = fill(tmp_path / "q", windows)
+    deliver(queue, client, stats, signals, production_done=lambda: True)
+    assert (stats.sent, stats.failed, stats.duplicates, len(queue)) == (5, 0, 0, 0)
+    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in windows]
+    assert client.post_window(windows[2]) is Outcome.DUPLICATE
+    assert len(live_backend.window_ids("T01-C1-B1-A1-L")) == 5
+    client.close()
+
+
+def test_backend_down_then_back_loses_nothing_and_keeps_the_order(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    signals, stats = StopSignal(), DeliveryStats()
+    client = registered_client(live_backend, signals)
+    client.on_retry = lambda reason: stats.add("retries")
+    live_backend.stop()
+    windows = noise_windows(4)
+    queue = fill(tmp_path / "q", windows)
+    sender = threading.Thread(target=deliver, args=(queue, client, stats, signals, lambda: True))
+    sender.start()
+    deadline = time.monotonic() + 10
+    while stats.retries < 3 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert stats.retries >= 3 and len(queue) == 4 and stats.sent == 0  # waiting, nothing lost
+    live_backend.start()
+    sender.join(60)
+    assert not sender.is_alive()
+    assert (stats.sent, len(queue)) == (4, 0)
+    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in windows]
+    client.close()
+
+
+def test_a_refused_window_is_set_aside_and_the_others_delivered(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    signals, stats = StopSignal(), DeliveryStats()
+    client = registered_client(live_backend, signals)
+    good = noise_windows(2)
+    unknown = noise_windows(1, axlebox="T99-C1-B1-A1-L")
+    queue = fill(tmp_path / "q", [good[0], *unknown, good[1]])
+    deliver(queue, client, stats, signals, production_done=lambda: True)
+    assert (stats.sent, stats.failed) == (2, 1)
+    assert [p.name for p in (tmp_path / "q" / "failed").iterdir()] == ["000000000001.window"]
+    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in good]
+    client.close()
+
+
+def test_a_stop_sends_what_is_due_and_discards_what_was_simulated_ahead(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    signals, stats = StopSignal(), DeliveryStats()
+    client = registered_client(live_backend, signals)
+    due = noise_windows(2, due_at=time.time() - 1.0)
+    ahead = noise_windows(2, due_at=time.time() + 3600.0)
+    queue = fill(tmp_path / "q", [*due, *ahead])
+    signals.request_stop()
+    deliver(queue, client, stats, signals, production_done=lambda: False)
+    assert (stats.sent, stats.discarded, len(queue)) == (2, 2, 0)
+    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in due]
+    client.close()
+
+
+def test_abort_while_the_backend_is_down_keeps_the_queue(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    signals, stats = StopSignal(), DeliveryStats()
+    client = registered_client(live_backend, signals)
+    live_backend.stop()
+    queue = fill(tmp_path / "q", noise_windows(3))
+    threading.Timer(0.5, signals.abort.set).start()
+    deliver(queue, client, stats, signals, production_done=lambda: True)
+    assert (stats.sent, len(queue)) == (0, 3)
+    client.close()
