@@ -46,6 +46,9 @@ class Settings(BaseSettings):
         default="http://127.0.0.1:8000", description="Backend base URL for clients."
     )
     api_key: str = Field(default="", description="Key a client (dashboard, worker) sends.")
+    api_key_cache_s: float = Field(
+        default=10.0, ge=0, le=3600, description="How long the backend trusts a checked key."
+    )
     log_level: Literal["DEBUG", "INFO", "WARNING", "ERROR"] = "INFO"
 
     # Limits enforced at the ingestion boundary.

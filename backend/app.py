@@ -17,6 +17,7 @@ from backend.api.middleware import AccessLog, BodySizeLimit
 from backend.api.routes import alarms, axleboxes, fleets, probes, summary, trains, windows
 from backend.db import make_engine, make_session_factory, transaction
 from backend.errors import install_error_handlers
+from backend.security import KeyCache
 from backend.services.health import HealthPolicy
 from backend.services.hysteresis import HysteresisPolicy
 from backend.services.ingestion import purge_raw_samples
@@ -84,6 +85,7 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.engine = engine
     app.state.sessions = factory
     app.state.health_policy = health_policy_of(settings)
+    app.state.key_cache = KeyCache(settings.api_key_cache_s)
     install_error_handlers(app)
     for module in (probes, fleets, trains, axleboxes, windows, alarms, summary):
         app.include_router(module.router)

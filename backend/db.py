@@ -20,6 +20,9 @@ def normalise_url(url: str) -> str:
     return url
 
 
+WRITE_OPTION = "axlewatch_write"
+
+
 def make_engine(url: str, pool_size: int = 10, sqlite_busy_timeout_s: float = 30.0) -> Engine:
     """An engine for ``url``; for SQLite files the parent directory is created."""
     url = normalise_url(url)
@@ -40,9 +43,10 @@ def _sqlite_engine(url: str, database: str | None, busy_timeout_s: float) -> Eng
 
     @event.listens_for(engine, "connect")
     def _configure(dbapi_connection: Any, _record: Any) -> None:
-        # The driver must not open transactions itself: we issue BEGIN IMMEDIATE below, so a
-        # transaction takes the write lock at its start (waiting up to the busy timeout)
-        # instead of failing when a read snapshot is upgraded to a write.
+        # The driver must not open transactions itself: we issue BEGIN below. Write
+        # transactions use BEGIN IMMEDIATE, so they take the write lock at their start
+        # (waiting up to the busy timeout) instead of failing when a read snapshot is upgraded
+        # to a write; reads use a deferred BEGIN and never wait for writers (WAL).
         dbapi_connection.isolation_level = None
         cursor = dbapi_connection.cursor()
         cursor.execute("PRAGMA journal_mode=WAL")
@@ -53,7 +57,8 @@ def _sqlite_engine(url: str, database: str | None, busy_timeout_s: float) -> Eng
 
     @event.listens_for(engine, "begin")
     def _begin(connection: Any) -> None:
-        connection.exec_driver_sql("BEGIN IMMEDIATE")
+        write = connection.get_execution_options().get(WRITE_OPTION, False)
+        connection.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
 
     return engine
 
@@ -65,6 +70,9 @@ def make_session_factory(engine: Engine) -> sessionmaker[Session]:
 
 @contextmanager
 def transaction(factory: sessionmaker[Session]) -> Iterator[Session]:
-    """A session in one transaction: committed on success, rolled back on any exception."""
-    with factory() as session, session.begin():
+    """A session in one write transaction: committed on success, rolled back on any exception.
+
+    Sessions opened with ``factory()`` directly are for reading.
+    """
+    with factory(execution_options={WRITE_OPTION: True}) as session, session.begin():
         yield session

@@ -8,7 +8,7 @@ from alembic import command
 from alembic.config import Config
 from sqlalchemy import Engine
 
-from backend.db import make_engine
+from backend.db import WRITE_OPTION, make_engine
 
 SCRIPT_LOCATION = "backend:migrations"
 logging.getLogger("alembic.runtime.plugins").setLevel(logging.WARNING)
@@ -24,7 +24,7 @@ def alembic_config() -> Config:
 def upgrade_engine(engine: Engine, revision: str = "head") -> None:
     """``alembic upgrade <revision>`` on the database of ``engine``."""
     config = alembic_config()
-    with engine.begin() as connection:
+    with engine.execution_options(**{WRITE_OPTION: True}).begin() as connection:
         config.attributes["connection"] = connection
         command.upgrade(config, revision)
 

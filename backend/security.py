@@ -10,10 +10,13 @@ from __future__ import annotations
 import hashlib
 import hmac
 import secrets
-from collections.abc import Callable
+import time
+from collections.abc import Awaitable, Callable
+from dataclasses import dataclass
 from typing import Literal
 
 from fastapi import Depends, Request
+from fastapi.concurrency import run_in_threadpool
 from fastapi.security import APIKeyHeader
 from sqlalchemy import select
 from sqlalchemy.orm import Session, sessionmaker
@@ -86,25 +89,63 @@ def authenticate(session: Session, presented: str) -> ApiKey | None:
     return row
 
 
-def require(*roles: Role) -> Callable[..., ApiKey]:
+@dataclass(frozen=True)
+class Principal:
+    """Who sent a request: the key's id, name and role."""
+
+    key_id: str
+    name: str
+    role: str
+
+
+class KeyCache:
+    """Keys authenticated in the last ``ttl_s`` seconds, by SHA-256, so most requests need no
+    database lookup. A revoked key is refused at the latest ``ttl_s`` after revocation;
+    ``ttl_s = 0`` looks every key up every time. Unknown keys are never cached."""
+
+    def __init__(self, ttl_s: float) -> None:
+        self.ttl_s = ttl_s
+        self._entries: dict[str, tuple[float, Principal]] = {}
+
+    def get(self, digest: str) -> Principal | None:
+        entry = self._entries.get(digest)
+        if entry is None or entry[0] < time.monotonic():
+            return None
+        return entry[1]
+
+    def put(self, digest: str, principal: Principal) -> None:
+        if self.ttl_s > 0:
+            self._entries[digest] = (time.monotonic() + self.ttl_s, principal)
+
+
+def _lookup(factory: sessionmaker[Session], key: str) -> Principal | None:
+    with factory() as session:
+        row = authenticate(session, key)
+        return None if row is None else Principal(row.id, row.name, row.role)
+
+
+def require(*roles: Role) -> Callable[..., Awaitable[Principal]]:
     """A dependency admitting keys with one of ``roles`` (``admin`` is always admitted)."""
     allowed = {*roles, "admin"}
 
-    def dependency(request: Request, key: str | None = Depends(api_key_header)) -> ApiKey:
+    async def dependency(request: Request, key: str | None = Depends(api_key_header)) -> Principal:
         if not key:
             raise ApiError(401, "missing API key: send it in the X-API-Key header")
-        factory: sessionmaker[Session] = request.app.state.sessions
-        with factory() as session:
-            row = authenticate(session, key)
-        if row is None:
-            raise ApiError(401, "unknown or revoked API key")
-        if row.role not in allowed:
+        cache: KeyCache = request.app.state.key_cache
+        digest = key_sha256(key)
+        principal = cache.get(digest)
+        if principal is None:
+            principal = await run_in_threadpool(_lookup, request.app.state.sessions, key)
+            if principal is None:
+                raise ApiError(401, "unknown or revoked API key")
+            cache.put(digest, principal)
+        if principal.role not in allowed:
             raise ApiError(
                 403,
                 f"this route needs a key with role {' or '.join(sorted(allowed))}, "
-                f"not {row.role!r}",
+                f"not {principal.role!r}",
             )
-        request.state.key_name = row.name or row.id
-        return row
+        request.state.key_name = principal.name or principal.key_id
+        return principal
 
     return dependency

@@ -2,8 +2,8 @@
 
 Builds a temporary SQLite database through the backend's own ingestion (every window is
 really diagnosed: healthy Gaussian noise, and for two axleboxes an outer-race impulse train
-in the last third of their history), starts the real backend on loopback and the dashboard
-in-process, then measures in headless Chromium the time from navigation until
+that grows through the last third of their history), starts the real backend on loopback
+and the dashboard in-process, then measures in headless Chromium the time from navigation until
 
 - the fleet page shows all 64 axleboxes, and
 - an axlebox page has drawn all its graphs (trend, waveform, spectrum, envelope, waterfall).
@@ -43,6 +43,7 @@ from backend.migrate import upgrade_database
 from backend.security import create_key
 from backend.services.ingestion import Limits, ingest_window, parse_binary_window
 from tests.dashboard.browser import (
+    FLEET_CELLS_CSS,
     chromium,
     graphs_drawn,
     serve_dashboard,
@@ -63,13 +64,13 @@ HISTORY = timedelta(days=30)
 AXLEBOX_PAGE_GRAPHS = 5
 
 
-def outer_race_signal(rng: np.random.Generator, bpfo_hz: float) -> np.ndarray:
+def outer_race_signal(rng: np.random.Generator, bpfo_hz: float, amplitude: float) -> np.ndarray:
     """Noise plus a train of 3 kHz resonance bursts at BPFO (m/s²): a spalled outer race."""
     t = np.arange(N_SAMPLES) / SAMPLE_RATE_HZ
     x = rng.normal(scale=1.0, size=N_SAMPLES)
     for t0 in np.arange(rng.uniform(0, 1 / bpfo_hz), t[-1], 1 / bpfo_hz):
         tau = t[t >= t0] - t0
-        x[t >= t0] += 6.0 * np.exp(-tau / 4e-4) * np.sin(2 * np.pi * 3000.0 * tau)
+        x[t >= t0] += amplitude * np.exp(-tau / 5e-4) * np.sin(2 * np.pi * 3000.0 * tau)
     return x
 
 
@@ -82,29 +83,32 @@ def populate(database_url: str, backend_url: str, admin_key: str, n_windows: int
             http.post("/api/v1/trains", json=body).raise_for_status()
         boxes = [i["axlebox_id"] for i in http.get("/api/v1/fleet/summary").json()["items"]]
         orders = http.get(f"/api/v1/axleboxes/{DEFECTIVE[0]}").json()["bearing"]["fault_orders"]
-    shaft_hz = SPEED_KMH / 3.6 / (2 * np.pi * WHEEL_RADIUS_M)
-    bpfo_hz = orders["bpfo"] * shaft_hz
     sessions = make_session_factory(make_engine(database_url, 2, 30.0))
     policy = health_policy_of(load_settings(env_file=None))
     rng = np.random.default_rng(64)
-    per_box = n_windows // len(boxes)
+    per_box = -(-n_windows // len(boxes))
     first = datetime.now(UTC) - HISTORY
     step = HISTORY / per_box
-    for k in range(per_box):
-        for box in boxes:
-            faulty = box in DEFECTIVE and k > 2 * per_box // 3
-            signal = outer_race_signal(rng, bpfo_hz) if faulty else rng.normal(size=N_SAMPLES)
-            query = {
-                "window_id": str(uuid.uuid4()),
-                "axlebox_id": box,
-                "recorded_at": (first + k * step).isoformat(),
-                "sample_rate_hz": str(SAMPLE_RATE_HZ),
-                "speed_kmh": str(SPEED_KMH * rng.uniform(0.9, 1.0)),
-            }
-            body = signal.astype("<f4").tobytes()
-            ingest_window(sessions, parse_binary_window(query, body, Limits()), policy)
-        if k % 20 == 0:
-            print(f"  {(k + 1) * len(boxes)} windows ingested", flush=True)
+    for i in range(n_windows):
+        box, k = boxes[i % len(boxes)], i // len(boxes)
+        speed_kmh = SPEED_KMH * rng.uniform(0.9, 1.0)
+        progress = (k - 2 * per_box / 3) / (per_box / 3)  # the defect grows in the last third
+        if box in DEFECTIVE and progress > 0:
+            bpfo_hz = orders["bpfo"] * speed_kmh / 3.6 / (2 * np.pi * WHEEL_RADIUS_M)
+            signal = outer_race_signal(rng, bpfo_hz, amplitude=4.0 + 8.0 * progress)
+        else:
+            signal = rng.normal(size=N_SAMPLES)
+        query = {
+            "window_id": str(uuid.uuid4()),
+            "axlebox_id": box,
+            "recorded_at": (first + k * step).isoformat(),
+            "sample_rate_hz": str(SAMPLE_RATE_HZ),
+            "speed_kmh": str(speed_kmh),
+        }
+        body = signal.astype("<f4").tobytes()
+        ingest_window(sessions, parse_binary_window(query, body, Limits()), policy)
+        if (i + 1) % 1000 == 0:
+            print(f"  {i + 1} windows ingested", flush=True)
     return time.perf_counter() - start
 
 
@@ -187,7 +191,7 @@ def main() -> int:
         print(f"database: {n_boxes} axleboxes, {n_windows} windows, states {summary['counts']}")
 
         def fleet_rendered(d: WebDriver) -> bool:
-            return len(d.find_elements("css selector", "#fleet-grid [data-state]")) == n_boxes
+            return len(d.find_elements("css selector", FLEET_CELLS_CSS)) == n_boxes
 
         def axlebox_rendered(d: WebDriver) -> bool:
             return graphs_drawn(d, "page", AXLEBOX_PAGE_GRAPHS)

@@ -24,12 +24,18 @@ from backend.detection import DetectionConfig, diagnose, get_bearing, shaft_rate
 from tests.backend.detection.signals import defect_signal
 
 FS = 25_600.0
-REPEATS = 7
+REPEATS = 15
 
 
-def best_time(func: object, number: int) -> float:
-    """Best mean time of one call over REPEATS runs of ``number`` calls, seconds."""
-    return min(timeit.repeat(func, number=number, repeat=REPEATS)) / number  # type: ignore[arg-type]
+def best_times(funcs: dict[str, object], numbers: dict[str, int]) -> dict[str, float]:
+    """Best mean time of one call of each function, seconds. The functions take turns,
+    REPEATS rounds, so a busy moment of a shared machine hits all of them alike."""
+    best = dict.fromkeys(funcs, float("inf"))
+    for _ in range(REPEATS):
+        for name, func in funcs.items():
+            t = timeit.timeit(func, number=numbers[name]) / numbers[name]  # type: ignore[arg-type]
+            best[name] = min(best[name], t)
+    return best
 
 
 def main() -> None:
@@ -40,9 +46,15 @@ def main() -> None:
     auto = DetectionConfig()
     for config in (fixed, auto):
         diagnose(x, FS, shaft, bearing, config)
-    t_fft = best_time(lambda: np.fft.rfft(x), 200)
-    t_fixed = best_time(lambda: diagnose(x, FS, shaft, bearing, fixed), 30)
-    t_auto = best_time(lambda: diagnose(x, FS, shaft, bearing, auto), 20)
+    times = best_times(
+        {
+            "fft": lambda: np.fft.rfft(x),
+            "fixed": lambda: diagnose(x, FS, shaft, bearing, fixed),
+            "auto": lambda: diagnose(x, FS, shaft, bearing, auto),
+        },
+        {"fft": 200, "fixed": 20, "auto": 10},
+    )
+    t_fft, t_fixed, t_auto = times["fft"], times["fixed"], times["auto"]
     print(f"window: {x.size} samples (1 s at {FS:g} Hz), numpy {np.__version__}")
     print(f"one numpy.fft.rfft:      {t_fft * 1e6:8.1f} us")
     print(f"diagnose, fixed band: {t_fixed * 1e3:6.2f} ms = {t_fixed / t_fft:5.1f} x (target 8)")

@@ -1,19 +1,23 @@
 """The Dash application: navigation bar, URL routing to the pages, and serving.
 
-``create_app(backend_url, api_key)`` builds the app (for ``axlewatch dashboard`` and the demo,
-in-process); ``run(...)`` serves it with waitress. All assets (Bootstrap, the app's CSS, Dash's
-scripts) are served locally: the dashboard needs no internet access.
+``create_app(backend_url, api_key)`` builds the app; ``run(...)`` serves it with waitress in
+the calling thread (``axlewatch dashboard``), ``start(...)`` from a background thread (the demo,
+the tests) and returns a handle with ``url`` and ``stop()``. All assets (Bootstrap, the app's
+CSS, Dash's scripts) are served locally: the dashboard needs no internet access.
 """
 
 from __future__ import annotations
 
 import logging
+import threading
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import dash_bootstrap_components as dbc
 from dash import Dash, Input, Output, State, dcc, html
-from waitress import serve
+from waitress.server import create_server
+from waitress.wasyncore import close_all
 
 from dashboard.client import BackendClient
 from dashboard.links import ALARMS_PATH, FLEET_PATH, axlebox_id_of_path, parse_query
@@ -101,6 +105,46 @@ def create_app(backend_url: str, api_key: str, admin_key: str = "") -> Dash:
     return app
 
 
+@dataclass
+class RunningDashboard:
+    """A dashboard served from a background thread; ``stop()`` ends it."""
+
+    url: str
+    server: Any
+    thread: threading.Thread
+    sockets: dict[int, Any]
+
+    def stop(self) -> None:
+        """Stop serving: finish the worker threads, close every socket, join the thread."""
+        self.server.task_dispatcher.shutdown(cancel_pending=True, timeout=5)
+        close_all(self.sockets, ignore_all=True)  # listener and open connections: run() returns
+        self.thread.join(timeout=5)
+
+
+def _server(app: Dash, host: str, port: int, threads: int, sockets: dict[int, Any]) -> Any:
+    return create_server(
+        app.server, map=sockets, host=host, port=port, threads=threads, ident="axlewatch-dashboard"
+    )
+
+
+def start(
+    backend_url: str,
+    api_key: str,
+    host: str = "127.0.0.1",
+    port: int = 0,
+    admin_key: str = "",
+    threads: int = 8,
+) -> RunningDashboard:
+    """Serve the dashboard from a background thread (the demo, tests); port 0 picks a free one."""
+    sockets: dict[int, Any] = {}
+    server = _server(create_app(backend_url, api_key, admin_key), host, port, threads, sockets)
+    thread = threading.Thread(target=server.run, name="axlewatch-dashboard", daemon=True)
+    thread.start()
+    url = f"http://{host}:{server.effective_port}"
+    log.info("dashboard on %s for backend %s", url, backend_url)
+    return RunningDashboard(url, server, thread, sockets)
+
+
 def run(
     backend_url: str,
     api_key: str,
@@ -109,7 +153,7 @@ def run(
     admin_key: str = "",
     threads: int = 8,
 ) -> None:
-    """Serve the dashboard with waitress until interrupted."""
-    app = create_app(backend_url, api_key, admin_key=admin_key)
-    log.info("dashboard on http://%s:%d for backend %s", host, port, backend_url)
-    serve(app.server, host=host, port=port, threads=threads, ident="axlewatch-dashboard")
+    """Serve the dashboard with waitress in this thread until interrupted."""
+    server = _server(create_app(backend_url, api_key, admin_key), host, port, threads, {})
+    log.info("dashboard on http://%s:%d for backend %s", host, server.effective_port, backend_url)
+    server.run()

@@ -141,16 +141,19 @@ class BackendClient:
         axlebox_id: str,
         max_times: int,
         max_frequencies: int,
+        max_frequency_hz: float | None = None,
         start: str | None = None,
         end: str | None = None,
     ) -> dict[str, Any]:
-        """``GET /axleboxes/{id}/waterfall``: envelope spectra over time as a matrix."""
+        """``GET /axleboxes/{id}/waterfall``: envelope spectra over time as a matrix, from 0 to
+        ``max_frequency_hz`` (default: the spectra's smallest Nyquist frequency)."""
         return self._get(
             f"/axleboxes/{axlebox_id}/waterfall",
             start=start,
             end=end,
             max_times=max_times,
             max_frequencies=max_frequencies,
+            max_frequency_hz=max_frequency_hz,
         )
 
     def window(self, window_id: str) -> dict[str, Any]:

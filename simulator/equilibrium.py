@@ -14,9 +14,11 @@ import numpy as np
 
 from simulator.forces import N_WHEELS, accelerations
 from simulator.model import AssembledModel
-from simulator.vehicle.bodies import SPIN, YAW, X, Y
+from simulator.parameters import GRAVITY_M_S2
+from simulator.vehicle.bodies import PITCH, ROLL, SPIN, YAW, X, Y, Z
 
 NEWTON_TOLERANCE_N = 1e-6  # relative to the car's weight
+NEWTON_ITERATIONS = 30
 
 
 @numba.njit(cache=True)
@@ -61,18 +63,43 @@ def weight_carrying_dofs(assembled: AssembledModel) -> np.ndarray:
     return np.array([i for i in range(assembled.n_state) if i not in excluded], dtype=np.int64)
 
 
-def initial_guess(assembled: AssembledModel, wheel_load_n: float) -> np.ndarray:
-    """Every vehicle body lowered by the Hertz, connection and a rough track deflection."""
+def initial_guess(
+    assembled: AssembledModel, wheel_load_n: float, x_ref: float, irr, irr_x0: float, irr_dx: float
+) -> np.ndarray:
+    """Bodies placed on the rails as the vertical irregularity has them, every wheel pressed
+    in by its static Hertz deflection, so that all contacts are closed and Newton starts
+    where the contact stiffness is defined."""
     m = assembled.model
     x = np.zeros(assembled.n_state)
-    k_radial = assembled.vehicle.connection.stiffness_radial_n_m
-    hertz = m.hertz_g * wheel_load_n ** (2.0 / 3.0)
-    rough_track = wheel_load_n / 1.0e8
-    lowering = hertz + rough_track
     table = assembled.index.dof_table
+    lowering = m.hertz_g * wheel_load_n ** (2.0 / 3.0)
+    grid_x = irr_x0 + irr_dx * np.arange(irr.shape[1])
+    wheelset_z = []
+    for w in range(4):
+        row = table[m.ws_body[w]]
+        x_abs = x_ref + m.ws_x_nominal[w]
+        left = np.interp(x_abs, grid_x, irr[0])
+        right = np.interp(x_abs, grid_x, irr[1])
+        x[row[Z]] = 0.5 * (left + right) - lowering
+        x[row[ROLL]] = (left - right) / (2 * m.contact_half)
+        wheelset_z.append(x[row[Z]])
+        for side, sign in ((0, 1.0), (1, -1.0)):
+            box = table[m.ab_body[2 * w + side]]
+            x[box[Z]] = x[row[Z]] + sign * m.journal_half * x[row[ROLL]]
+            x[box[Z]] -= wheel_load_n / assembled.vehicle.connection.stiffness_radial_n_m
+    half_base = assembled.vehicle.half_wheelbase_m
+    frame_z = []
     for i, body in enumerate(assembled.index.bodies):
-        drop = lowering if body.kind == "wheelset" else lowering + wheel_load_n / k_radial
-        x[table[i, 2]] = -drop
+        if body.kind != "frame":
+            continue
+        front = 0 if body.position_m[0] > 0 else 2
+        z_front, z_rear = wheelset_z[front], wheelset_z[front + 1]
+        x[table[i, Z]] = 0.5 * (z_front + z_rear)
+        x[table[i, PITCH]] = -(z_front - z_rear) / (2 * half_base)
+        frame_z.append(x[table[i, Z]])
+    half_spacing = assembled.vehicle.half_bogie_spacing_m
+    x[table[0, Z]] = 0.5 * (frame_z[0] + frame_z[1])
+    x[table[0, PITCH]] = -(frame_z[0] - frame_z[1]) / (2 * half_spacing)
     return x
 
 
@@ -80,15 +107,13 @@ def static_equilibrium(
     assembled: AssembledModel, sc, x_ref: float, irr, irr_x0: float, irr_dx: float
 ) -> np.ndarray:
     """The static state x (no speed) at reference position x_ref; raises if Newton fails."""
-    from simulator.parameters import GRAVITY_M_S2
-
     weight = assembled.vehicle.total_mass_kg * GRAVITY_M_S2
-    x = initial_guess(assembled, weight / 8)
+    x = initial_guess(assembled, weight / 8, x_ref, irr, irr_x0, irr_dx)
     v = np.zeros_like(x)
     free = weight_carrying_dofs(assembled)
     step = np.full(len(free), 1e-7)
     jac = np.empty((assembled.n_state, len(free)))
-    for _ in range(30):
+    for _ in range(NEWTON_ITERATIONS):
         f, _ = forces_n(assembled, sc, x, v, x_ref, 0.0, irr, irr_x0, irr_dx)
         residual = f[free]
         if np.max(np.abs(residual)) < NEWTON_TOLERANCE_N * weight:
@@ -107,4 +132,6 @@ def static_equilibrium(
                 break
             scale *= 0.5
         x = trial
-    raise RuntimeError("static equilibrium: Newton did not converge in 30 iterations")
+    raise RuntimeError(
+        f"static equilibrium: Newton did not converge in {NEWTON_ITERATIONS} iterations"
+    )

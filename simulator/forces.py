@@ -39,8 +39,9 @@ Scratch = namedtuple(
         "phi",
         "work",
         "pad",
-        "slab_z",
-        "slab_v",
+        "bases",
+        "support",
+        "slab_work",
         "points",
         "vec",
         "rollers",
@@ -55,10 +56,11 @@ def make_scratch(model) -> Scratch:
     return Scratch(
         forces=np.zeros(model.inv_mass.shape[0]),
         phi=np.zeros(model.n_modes),
-        work=np.zeros(model.n_modes),
-        pad=np.zeros(n_fast),
-        slab_z=np.zeros((n_fast, 2)),
-        slab_v=np.zeros((n_fast, 2)),
+        work=np.zeros((2, model.n_modes)),
+        pad=np.zeros((2, n_fast)),
+        bases=np.zeros(2, dtype=np.int64),
+        support=np.zeros((n_fast, 2)),
+        slab_work=np.zeros((2, model.slab_k.shape[0])),
         points=np.zeros((3, model.dof.shape[0], 6)),
         vec=np.zeros((3, 3)),
         rollers=np.zeros((2, 21)),
@@ -90,25 +92,39 @@ def _irregularity(grid, row, x0, dx, x):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _rail_pads(phi_f, q, qd, fr, kp, cp, offset, offset_rate, work, pad):
-    """Pad forces p_j = Φ_j·(k·q + c·q̇) − offset_j at each fastening; fr −= Φᵀ·p.
+def _vertical_pads(phi_f, x, v, f, bases, n_m, kp, cp, support, work, pad):
+    """Vertical pad forces of both rails at every fastening, rail r's modes at bases[r]:
+    p_rj = Φ_j·(k·q_r + c·q̇_r) − support_jr, support = k·z_s + c·ż_s of the slab below;
+    f_r −= Φᵀ·p_r.
 
-    ``offset`` is k·u + c·u̇ of the support below each fastening (slab, or 0).
+    Both rails are done in one sweep so that each row Φ_j is read once.
     """
-    n_fast, n_m = phi_f.shape
+    n_fast = phi_f.shape[0]
+    wl = work[0]
+    wr = work[1]
+    bl = bases[0]
+    br = bases[1]
     for k in range(n_m):
-        work[k] = kp * q[k] + cp * qd[k]
+        wl[k] = kp * x[bl + k] + cp * v[bl + k]
+        wr[k] = kp * x[br + k] + cp * v[br + k]
     for j in range(n_fast):
         row = phi_f[j]
-        acc = 0.0
+        acc_l = 0.0
+        acc_r = 0.0
         for k in range(n_m):
-            acc += row[k] * work[k]
-        pad[j] = acc - (kp * offset[j] + cp * offset_rate[j])
+            acc_l += row[k] * wl[k]
+            acc_r += row[k] * wr[k]
+        pad[0, j] = acc_l - support[j, 0]
+        pad[1, j] = acc_r - support[j, 1]
+    fl = f[bl : bl + n_m]
+    fr = f[br : br + n_m]
     for j in range(n_fast):
         row = phi_f[j]
-        p = pad[j]
+        pl = pad[0, j]
+        pr = pad[1, j]
         for k in range(n_m):
-            fr[k] -= row[k] * p
+            fl[k] -= row[k] * pl
+            fr[k] -= row[k] * pr
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -143,62 +159,61 @@ def _track_forces(m, x, v, f, sc):
     fl = f[m.slab_lat_start : m.slab_lat_start + n_slabs]
     for i in range(n_slabs):
         fl[i] -= 2 * fps * (m.slab_lat_k * ql[i] + m.slab_lat_c * qld[i])
-    # slab displacement under each fastening, both rails, and the mortar below it
+    # CA mortar: the same support points under every slab, so its modal matrix
+    # Σ_points Sᵀ·S is one (n_sm × n_sm) matrix; pads see k·z_s + c·ż_s of the slab
+    kp = m.pad_k[0]
+    cp = m.pad_c[0]
+    w_mortar = sc.slab_work[0]
+    w_pad = sc.slab_work[1]
+    for k in range(n_slab_dof):
+        w_mortar[k] = m.mortar_k * qs[k] + m.mortar_c * qsd[k]
+        w_pad[k] = kp * qs[k] + cp * qsd[k]
+    gram = m.slab_gram
+    for i in range(n_slabs):
+        s0 = i * n_sm
+        for a in range(n_sm):
+            acc = 0.0
+            for b in range(n_sm):
+                acc += gram[a, b] * w_mortar[s0 + b]
+            fs[s0 + a] -= acc
     for j in range(n_fast):
         s0 = (j // fps) * n_sm
         for r in range(2):
             row = shapes[j, r]
-            zs = 0.0
-            vs = 0.0
+            acc = 0.0
             for k in range(n_sm):
-                zs += row[k] * qs[s0 + k]
-                vs += row[k] * qsd[s0 + k]
-            sc.slab_z[j, r] = zs
-            sc.slab_v[j, r] = vs
-            mortar = m.mortar_k * zs + m.mortar_c * vs
-            for k in range(n_sm):
-                fs[s0 + k] -= row[k] * mortar
-    for r in range(2):
-        # vertical: pads between rail and the slab's elastic surface
-        base = m.rail_start + (r * 3) * n_m
-        q = x[base : base + n_m]
-        qd = v[base : base + n_m]
-        fr = f[base : base + n_m]
-        _rail_pads(
-            phi_f,
-            q,
-            qd,
-            fr,
-            m.pad_k[0],
-            m.pad_c[0],
-            sc.slab_z[:, r],
-            sc.slab_v[:, r],
-            sc.work,
-            sc.pad,
-        )
-        for j in range(n_fast):
-            s0 = (j // fps) * n_sm
+                acc += row[k] * w_pad[s0 + k]
+            sc.support[j, r] = acc
+    # vertical: pads between each rail and the slab's elastic surface
+    sc.bases[0] = m.rail_start
+    sc.bases[1] = m.rail_start + 3 * n_m
+    _vertical_pads(phi_f, x, v, f, sc.bases, n_m, kp, cp, sc.support, sc.work, sc.pad)
+    for j in range(n_fast):
+        s0 = (j // fps) * n_sm
+        for r in range(2):
             row = shapes[j, r]
-            p = sc.pad[j]
+            p = sc.pad[r, j]
             for k in range(n_sm):
                 fs[s0 + k] += row[k] * p
+    work = sc.work[0]
+    for r in range(2):
+        base = m.rail_start + (r * 3 + 1) * n_m
         # lateral: pads to the rigid slab; Φᵀ·Φ is sparse on the uniform fastening grid
-        base += n_m
         q = x[base : base + n_m]
         qd = v[base : base + n_m]
         fr = f[base : base + n_m]
         kp = m.pad_k[1]
         cp = m.pad_c[1]
         for k in range(n_m):
-            sc.work[k] = kp * q[k] + cp * qd[k]
-        _sparse_subtract(m.gram_rows, m.gram_cols, m.gram_vals, sc.work, fr)
+            work[k] = kp * q[k] + cp * qd[k]
+        _sparse_subtract(m.gram_rows, m.gram_cols, m.gram_vals, work, fr)
         for i in range(n_slabs):
             row = m.slab_sum_shapes[i]
             support = kp * ql[i] + cp * qld[i]
             acc = 0.0
             for k in range(n_m):
                 fr[k] += row[k] * support
-                acc += row[k] * sc.work[k]
+                acc += row[k] * work[k]
             fl[i] += acc - fps * support
         # torsion: pads to ground
         base += n_m
@@ -208,8 +223,8 @@ def _track_forces(m, x, v, f, sc):
         kp = m.pad_k[2]
         cp = m.pad_c[2]
         for k in range(n_m):
-            sc.work[k] = kp * q[k] + cp * qd[k]
-        _sparse_subtract(m.gram_rows, m.gram_cols, m.gram_vals, sc.work, fr)
+            work[k] = kp * q[k] + cp * qd[k]
+        _sparse_subtract(m.gram_rows, m.gram_cols, m.gram_vals, work, fr)
 
 
 @numba.njit(cache=True)

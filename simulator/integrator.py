@@ -75,6 +75,7 @@ def integrate_window(
     """Advance n_out·decimation steps; fill out_channels (40, n_out) and out_speed (n_out)."""
     n = x.shape[0]
     n_taps = taps.shape[0]
+    half = n_taps // 2
     dt2 = dt * dt
     produced = 0
     ws_spin = m.dof[m.ws_body, 4]
@@ -109,9 +110,10 @@ def integrate_window(
             start = counters[RING]
             total = 0.0
             for c in range(N_CHANNELS):
-                acc = 0.0
-                for k in range(n_taps):
-                    acc += taps[k] * ring[c, start + k]
+                window = ring[c, start : start + n_taps]
+                acc = taps[half] * window[half]
+                for k in range(half):  # symmetric taps: fold the window
+                    acc += taps[k] * (window[k] + window[n_taps - 1 - k])
                 out_channels[c, produced] = acc
                 total += acc
             out_speed[produced] = speed

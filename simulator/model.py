@@ -96,6 +96,7 @@ Model = namedtuple(
         "slab_k",  # (n_slab_modes,)
         "slab_c",
         "slab_shapes",  # (n_fastenings, 2, n_slab_modes) under the left and right rail
+        "slab_gram",  # (n_slab_modes, n_slab_modes): Σ over one slab's support points of Sᵀ·S
         "slab_lat_start",
         "mortar_k",
         "mortar_c",
@@ -289,6 +290,7 @@ def assemble(
         slab_k=slab_k,
         slab_c=slab_c,
         slab_shapes=slab_shapes,
+        slab_gram=shapes_left.T @ shapes_left + shapes_right.T @ shapes_right,
         slab_lat_start=slab_lat_start,
         mortar_k=s.mortar_stiffness_n_m,
         mortar_c=s.mortar_damping_n_s_m,

@@ -93,11 +93,18 @@ def modal_analysis(sim: Simulation) -> ModalAnalysis:
     """Vertical-plane modes of ``sim`` at its static equilibrium, plus the stiffest mode."""
     index = sim.assembled.index
     table = index.dof_table
-    groups: dict[str, list[int]] = {"carbody": [], "frame": [], "wheelset": [], "axlebox": []}
+    groups: dict[str, list[int]] = {
+        "carbody": [],
+        "carbody-pitch": [],
+        "frame": [],
+        "frame-pitch": [],
+        "wheelset": [],
+        "axlebox": [],
+    }
     for i, body in enumerate(index.bodies):
         groups[body.kind].append(int(table[i, Z]))
         if body.kind in ("carbody", "frame"):
-            groups[body.kind].append(int(table[i, PITCH]))
+            groups[f"{body.kind}-pitch"].append(int(table[i, PITCH]))
     rail = [
         j
         for name, (start, length) in index.track_blocks.items()

@@ -21,7 +21,8 @@ def time_step_s(sensor: SensorParameters) -> float:
 
 
 def anti_alias_taps(sensor: SensorParameters) -> np.ndarray:
-    """FIR taps at the integration rate (odd length, unit DC gain)."""
+    """FIR taps at the integration rate: odd length, symmetric (the integrator folds them),
+    unit DC gain."""
     if sensor.steps_per_sample < 1:
         raise ValueError(f"steps_per_sample must be >= 1, got {sensor.steps_per_sample}")
     if not 0.05 <= sensor.passband_fraction < 0.5:

@@ -1,8 +1,9 @@
 """`axlewatch analyze FILE`: diagnose a bearing vibration recording (.mat, .npy, .csv, .wav).
 
 The file is read with :mod:`backend.detection.recordings`, cut into windows of ``--window``
-seconds (the whole record by default), each window diagnosed with
-:func:`backend.detection.diagnose`, and a report printed (``--json`` for machine output).
+seconds (1 s by default, as the service does; ``--whole`` for one window), each window
+diagnosed with :func:`backend.detection.diagnose`, and a report printed with the verdict
+over the windows (``--json`` for machine output).
 ``--plot`` draws the waveform, spectrum and squared envelope spectrum of the window with the
 strongest fault evidence, with the defect frequencies marked.
 """
@@ -13,7 +14,7 @@ import argparse
 import json
 import math
 import sys
-from collections import Counter
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -25,11 +26,13 @@ from backend.detection import (
     DetectionError,
     Diagnosis,
     FaultOrders,
-    diagnose,
+    RecordingDiagnosis,
+    diagnose_recording,
     get_bearing,
     shaft_rate_hz,
 )
 from backend.detection.recordings import load_recording
+from backend.detection.windows import DEFAULT_WINDOW_S
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -63,7 +66,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     which.add_argument(
         "--orders", metavar="BPFO,BPFI,FTF,BSF", help="defect frequencies as shaft orders"
     )
-    parser.add_argument("--window", type=float, help="window length, s (default: whole file)")
+    parser.add_argument(
+        "--window",
+        type=float,
+        default=DEFAULT_WINDOW_S,
+        help="window length, s (default %(default)g; the verdict is over all windows)",
+    )
+    parser.add_argument("--whole", action="store_true", help="diagnose the file as one window")
     parser.add_argument("--band", type=float, nargs=2, metavar=("LOW", "HIGH"), help="fixed Hz")
     parser.add_argument("--no-prewhiten", action="store_true", help="skip cepstrum prewhitening")
     parser.add_argument(
@@ -134,34 +143,35 @@ def _analyze(args: argparse.Namespace) -> int:
         warning_probability=max(10 * args.false_alarm, DetectionConfig.warning_probability),
     )
     x = recording.signal
-    size = x.size if args.window is None else round(args.window * fs)
-    if size < 1 or size > x.size:
-        raise DetectionError(f"--window must be between 1/fs and the file length {x.size / fs} s")
-    starts = range(0, x.size - size + 1, size)
-    results: list[tuple[float, Diagnosis]] = []
-    show_progress = len(starts) > 20 and sys.stderr.isatty()
-    for k, start in enumerate(starts):
-        results.append((start / fs, diagnose(x[start : start + size], fs, shaft, bearing, config)))
-        if show_progress:
-            print(f"\r{k + 1}/{len(starts)} windows", end="", file=sys.stderr)
-    if show_progress:
-        print(file=sys.stderr)
-    summary = _summary(results)
+    window_s = None if args.whole else args.window
+    show_progress = sys.stderr.isatty()
+
+    def progress(done: int, total: int) -> None:
+        if show_progress and total > 10:
+            end = "\n" if done == total else ""
+            print(f"\r{done}/{total} windows", end=end, file=sys.stderr, flush=True)
+
+    result = diagnose_recording(x, fs, shaft, bearing, config, window_s, progress)
+    summary = result.summary()
     if args.plot:
-        worst = max(results, key=lambda r: _evidence(r[1]))
-        start, d = worst
-        plot_diagnosis(x[int(start * fs) : int(start * fs) + size], d, args.plot, args.file)
+        k = max(range(len(result.windows)), key=lambda i: _evidence(result.windows[i]))
+        start = round(result.starts_s[k] * fs)
+        size = result.windows[k].n_samples
+        title = f"{Path(args.file).name} at {result.starts_s[k]:g} s"
+        plot_diagnosis(x[start : start + size], result.windows[k], args.plot, title)
     if args.json:
         out = {
             "file": str(args.file),
             "channel": recording.channel,
-            "window_s": size / fs,
             "summary": summary,
-            "windows": [{"start_s": s, **d.to_dict()} for s, d in results],
+            "windows": [
+                {"start_s": s, **d.to_dict()}
+                for s, d in zip(result.starts_s, result.windows, strict=True)
+            ],
         }
         print(json.dumps(out, allow_nan=False))
     else:
-        print(_report(args.file, recording.channel, fs, shaft, size / fs, results, summary))
+        print(_report(str(args.file), recording.channel, fs, shaft, result, summary))
     return 0
 
 
@@ -169,28 +179,16 @@ def _evidence(d: Diagnosis) -> float:
     return max(d.indicators["bpfo"].margin, d.indicators["bpfi"].margin)
 
 
-def _summary(results: list[tuple[float, Diagnosis]]) -> dict[str, Any]:
-    """Counts per status and fault; the verdict is the fault of most alarms (or none)."""
-    status = Counter(d.status for _, d in results)
-    alarms = Counter(d.fault for _, d in results if d.status == "alarm")
-    verdict = alarms.most_common(1)[0][0] if alarms else "none"
-    return {
-        "windows": len(results),
-        "status": {k: status.get(k, 0) for k in ("ok", "warning", "alarm")},
-        "alarms_by_fault": {k: alarms.get(k, 0) for k in ("outer", "inner")},
-        "verdict": verdict,
-    }
-
-
 def _report(
     path: str,
     channel: str,
     fs: float,
     shaft: float,
-    window_s: float,
-    results: list[tuple[float, Diagnosis]],
+    result: RecordingDiagnosis,
     summary: dict[str, Any],
 ) -> str:
+    results = list(zip(result.starts_s, result.windows, strict=True))
+    window_s = result.window_s
     first = results[0][1]
     ff = first.fault_frequencies_hz
     lines = [
@@ -226,7 +224,7 @@ def _report(
     return "\n".join(lines)
 
 
-MARKERS = {"bpfo": "tab:red", "bpfi": "tab:blue", "bsf": "tab:green", "ftf": "tab:purple"}
+MARKERS = {"bpfo": ("tab:red", "--"), "bpfi": ("tab:blue", "--"), "bsf": ("tab:green", ":")}
 
 
 def plot_diagnosis(x: np.ndarray, d: Diagnosis, path: str, title: str) -> None:
@@ -239,21 +237,25 @@ def plot_diagnosis(x: np.ndarray, d: Diagnosis, path: str, title: str) -> None:
     fig, (ax_t, ax_f, ax_e) = plt.subplots(3, 1, figsize=(10, 9))
     t = np.arange(x.size) / d.fs
     ax_t.plot(t, x, lw=0.4, color="k")
-    ax_t.set(xlabel="time (s)", ylabel="acceleration", title=f"{title}: {d.status}, {d.fault}")
+    ax_t.set(
+        xlabel="time (s)",
+        ylabel="acceleration",
+        title=f"{title}: {d.status}, fault {d.fault}, confidence {d.confidence:.3f}",
+    )
     ax_f.semilogy(d.spectrum.frequency_hz, d.spectrum.amplitude, lw=0.5, color="k")
     ax_f.axvspan(*d.band_hz, color="orange", alpha=0.25, label=f"band ({d.band_source})")
     ax_f.set(xlabel="frequency (Hz)", ylabel="amplitude", title="spectrum")
     ax_f.legend(loc="upper right")
     ax_e.plot(d.envelope_spectrum.frequency_hz, d.envelope_spectrum.amplitude, lw=0.6, color="k")
     top = float(d.envelope_spectrum.frequency_hz[-1])
-    for name, colour in MARKERS.items():
+    for name, (colour, style) in MARKERS.items():
         ind = d.indicators[name]
         f0 = ind.fundamental_hz
         for h in range(1, int(top / f0) + 1)[:6]:
             ax_e.axvline(
                 h * f0,
                 color=colour,
-                ls="--",
+                ls=style,
                 lw=0.8,
                 label=f"{name.upper()} {f0:.1f} Hz, margin {ind.margin:.2f}" if h == 1 else None,
             )

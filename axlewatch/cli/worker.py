@@ -10,7 +10,7 @@ from pathlib import Path
 from types import FrameType
 
 from axlewatch.settings import Settings
-from simulator.worker.delivery import Stopped
+from simulator.worker.delivery import RetryPolicy, Stopped
 from simulator.worker.fleet import FleetFileError, load_fleet, shipped_fleet_names
 from simulator.worker.runner import FatalError, WorkerOptions, run_worker
 from simulator.worker.sender import StopSignal
@@ -59,6 +59,12 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         help="on stop, how long to keep delivering windows already due (default 30)",
     )
     parser.add_argument(
+        "--retry-max-s",
+        type=float,
+        default=30.0,
+        help="longest wait between two attempts while the backend is unreachable (default 30)",
+    )
+    parser.add_argument(
         "--drain",
         action="store_true",
         help="only deliver the windows left in the queue, then exit",
@@ -96,6 +102,7 @@ def run(args: argparse.Namespace, settings: Settings) -> int:
         progress_s=args.progress_s,
         flush_timeout_s=args.flush_timeout_s,
         drain_only=args.drain,
+        retry=RetryPolicy(base_s=min(0.5, args.retry_max_s), max_s=args.retry_max_s),
     )
     signals = StopSignal()
 

@@ -14,6 +14,7 @@ from backend.detection.kinematics import (
     get_bearing,
     shaft_rate_hz,
 )
+from backend.detection.windows import RecordingDiagnosis, diagnose_recording
 
 __all__ = [
     "BEARINGS",
@@ -24,8 +25,10 @@ __all__ = [
     "FaultOrders",
     "HarmonicPeak",
     "Indicator",
+    "RecordingDiagnosis",
     "Spectrum",
     "diagnose",
+    "diagnose_recording",
     "get_bearing",
     "shaft_rate_hz",
 ]

@@ -22,12 +22,14 @@ two, i.e. how ordinary the window looks under the no-fault hypothesis.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass, field, fields, is_dataclass
 from typing import Any, Literal
 
 import numpy as np
 import scipy.fft as sfft
+from scipy.signal import windows
 
 from backend.detection.config import DetectionConfig
 from backend.detection.envelope import (
@@ -49,6 +51,7 @@ from backend.detection.kinematics import BearingGeometry, FaultOrders
 from backend.detection.kurtogram import fast_kurtogram
 
 MIN_SAMPLES = 256
+BandSource = Literal["fixed", "kurtogram", "wide"]
 DECISION_FAULTS = {"bpfo": "outer", "bpfi": "inner"}
 
 
@@ -89,7 +92,7 @@ class Diagnosis:
     indicators: dict[str, Indicator]
     features: dict[str, float]
     band_hz: tuple[float, float]
-    band_source: Literal["fixed", "kurtogram", "wide"]
+    band_source: BandSource
     band_kurtosis: float
     fault_frequencies_hz: dict[str, float]
     spectrum: Spectrum
@@ -153,7 +156,7 @@ def _validate(
     needed = max(MIN_SAMPLES, math.ceil(config.min_revolutions * fs / shaft_hz))
     if signal.size < needed:
         raise DetectionError(
-            f"the window is too short: {signal.size} samples ({revolutions:.2f} shaft "
+            f"the window is too short: {signal.size} samples ({revolutions:.3f} shaft "
             f"revolutions); at least {needed} samples ({config.min_revolutions:g} revolutions "
             f"and {MIN_SAMPLES} samples) are needed"
         )
@@ -173,6 +176,23 @@ def _validate(
             f"band_hz {config.band_hz} reaches above the Nyquist frequency {nyquist:g} Hz"
         )
     return signal, orders
+
+
+TAPER_FRACTION = 0.25
+
+
+@functools.lru_cache(maxsize=16)
+def end_taper(n: int) -> np.ndarray:
+    """Tukey window tapering the first and last 12.5 % of ``n`` samples (read-only).
+
+    Whitening sets every bin to unit magnitude, so the 1/k leakage of a strong tone (gear
+    mesh) would spread over the whole band with the tone's phase and mask the impulses;
+    tapered ends make leakage fall as 1/k^3 beyond a few bins, while the flat 75 % keeps
+    the squared envelope nearly stationary, as the SES statistics assume.
+    """
+    taper = windows.tukey(n, TAPER_FRACTION)
+    taper.flags.writeable = False
+    return taper
 
 
 def highest_tested_hz(orders: FaultOrders, shaft_hz: float, n_harmonics: int) -> float:
@@ -201,7 +221,7 @@ def diagnose(
     signal = signal - signal.mean()
     spectrum = sfft.rfft(signal)
     magnitude = np.abs(spectrum)
-    envelope_input = whiten(spectrum, magnitude) if config.prewhiten else spectrum
+    envelope_input = whiten(sfft.rfft(signal * end_taper(n))) if config.prewhiten else spectrum
 
     f_top = highest_tested_hz(orders, shaft_hz, config.n_harmonics)
     candidates = _candidate_bands(envelope_input, fs, n, f_top, config)
@@ -212,7 +232,7 @@ def diagnose(
         ses, _families(orders, shaft_hz, config.n_harmonics), shaft_hz, config.slip_fraction
     )
     evaluation = evaluate(evidence, competitors={"bpfo": "bpfi", "bpfi": "bpfo"})
-    decision = evaluation.log_p()[:, : len(DECISION_FAULTS)].min(axis=1)
+    decision = evaluation.log_p[:, : len(DECISION_FAULTS)].min(axis=1)
     chosen = int(np.argmin(decision))
     n_tests = len(DECISION_FAULTS) * len(candidates)
     indicators = build_indicators(
@@ -257,11 +277,15 @@ def diagnose(
 
 def _candidate_bands(
     envelope_input: np.ndarray, fs: float, n: int, f_top: float, config: DetectionConfig
-) -> list[tuple[tuple[float, float], str, float]]:
+) -> list[tuple[tuple[float, float], BandSource, float]]:
     """(band, source, kurtosis) of the demodulation bands to try, as ``diagnose`` describes."""
     if config.band_hz is not None:
         return [(config.band_hz, "fixed", math.nan)]
-    wide = ((min(f_top, fs / 4), fs / 2), "wide", math.nan)
+    wide: tuple[tuple[float, float], BandSource, float] = (
+        (min(f_top, fs / 4), fs / 2),
+        "wide",
+        math.nan,
+    )
     kurtogram = fast_kurtogram(
         envelope_input,
         fs,
@@ -291,7 +315,9 @@ def _families(orders: FaultOrders, shaft_hz: float, n_harmonics: int) -> list[Li
 def _decide(
     indicators: dict[str, Indicator],
 ) -> tuple[Literal["ok", "warning", "alarm"], Literal["none", "outer", "inner"], float]:
-    name = min(DECISION_FAULTS, key=lambda k: indicators[k].p_value)
+    # both thresholds carry the same corrections, so the larger score is the smaller p
+    # (compared in the log domain: p itself underflows for very strong faults)
+    name = max(DECISION_FAULTS, key=lambda k: indicators[k].score - indicators[k].threshold)
     best = indicators[name]
     fault: Literal["outer", "inner"] = "outer" if name == "bpfo" else "inner"
     if best.score > best.threshold:

@@ -5,7 +5,8 @@ forward FFT of the window serves every step:
 
 - cepstrum pre-whitening (Sawalhi & Randall 2007; Borghesani et al., MSSP 36 (2013) 370-384):
   setting the real cepstrum to zero except at quefrency 0 is the same as X_w = X / |X|; the
-  whitened signal keeps the phase, hence the impulses, and loses every discrete line;
+  whitened signal keeps the phase, hence the impulses, and loses every discrete line (the
+  caller tapers the window ends first, see ``diagnosis.end_taper``);
 - the analytic band-pass signal of band [f1, f2): keep bins k1..k2 of X, shift them to
   baseband and invert with an FFT of length M (see ``squared_envelope_spectra``), giving
   the complex envelope z sampled at M / T (T = N / fs, the window length);
@@ -24,12 +25,12 @@ import numpy as np
 import scipy.fft as sfft
 
 
-def whiten(spectrum: np.ndarray, magnitude: np.ndarray | None = None) -> np.ndarray:
-    """Cepstrum pre-whitening X / |X| of a one-sided spectrum (zero bins stay zero, DC -> 0);
-    ``magnitude`` is |X| if already at hand."""
-    magnitude = np.abs(spectrum) if magnitude is None else magnitude.copy()
+def whiten(spectrum: np.ndarray) -> np.ndarray:
+    """Cepstrum pre-whitening X / |X| of a one-sided spectrum (zero bins stay zero, DC -> 0),
+    in single precision (unit magnitudes need no more)."""
+    magnitude = np.abs(spectrum)
     magnitude[magnitude == 0] = np.inf
-    out = spectrum / magnitude
+    out = (spectrum / magnitude).astype(np.complex64)
     out[0] = 0
     return out
 

@@ -14,9 +14,9 @@ one bin is exponential about a slowly varying floor. For a line:
   R = max(20, 4 * the widest tolerance slip * h * f_d + 1 / T of the lines tested); the few
   bins of a line itself hardly move a median and can only raise it (conservative);
 - with M the k-th order statistic (k = ceil(n/2)) of n exponentials, Renyi's representation
-  gives the exact tail of one bin, P(X > s M) = prod_{i=1..k} (n-i+1) / (n-i+1+s)
-  = Gamma(n+1) Gamma(n-k+1+s) / (Gamma(n-k+1) Gamma(n+1+s)), and the larger of two bins
-  has p = 1 - (1 - P)^2.
+  gives the exact tail of one bin, P(X > s M) = prod_{i=1..k} (n-i+1) / (n-i+1+s) (summed
+  in logs by the midpoint rule, error < 1e-3 in ln P), and the larger of two bins has
+  p = 1 - (1 - P)^2.
 
 The p-values of the lines of one comb are combined by Fisher's method: T = -2 sum ln p_j is
 chi-square with 2J degrees of freedom under H0, giving the comb's p-value. Modulation at
@@ -44,7 +44,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import special
 
 from backend.detection.envelope import EnvelopeSpectra
 
@@ -110,10 +109,20 @@ class LineFamily:
 
 
 def log_tail_median_ratio(s: np.ndarray, n: int) -> np.ndarray:
-    """ln P(X > s M), X ~ Exp(1), M the ceil(n/2)-th order statistic of n iid Exp(1)."""
+    """ln P(X > s M), X ~ Exp(1), M the k-th (k = ceil(n/2)) order statistic of n iid Exp(1).
+
+    Exactly, ln P = sum_{i=n-k+1..n} ln(i / (i + s)); the sum is taken as the integral of
+    its terms from n - k + 1/2 to n + 1/2 (midpoint rule), F(t) = t ln t - (t + s) ln(t + s),
+    whose error in ln P is below 1e-3 for n >= 41 and falls as 1/n^2.
+    """
     k = (n + 1) // 2
-    constant = math.lgamma(n + 1.0) - math.lgamma(n - k + 1.0)
-    return constant + special.gammaln(n - k + 1.0 + s) - special.gammaln(n + 1.0 + s)
+    hi, lo = n + 0.5, n - k + 0.5
+    return (
+        hi * math.log(hi)
+        - lo * math.log(lo)
+        - (hi + s) * np.log(hi + s)
+        + (lo + s) * np.log(lo + s)
+    )
 
 
 def log_chi2_sf_even(x: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -129,12 +138,9 @@ def log_chi2_sf_even(x: np.ndarray, j: np.ndarray) -> np.ndarray:
     return top + np.log(np.exp(terms - top[..., None]).sum(axis=-1)) - half[..., 0]
 
 
-def _log_tail_of_max(log_p: np.ndarray, m: int) -> np.ndarray:
-    """ln(1 - (1 - p)^m) from ln p, without cancellation."""
-    p = np.exp(log_p)
-    with np.errstate(divide="ignore"):
-        exact = np.log(-np.expm1(m * np.log1p(-np.minimum(p, 1 - 1e-16))))
-    return np.where(log_p < -30, math.log(m) + log_p, exact)
+def _log_tail_of_two(log_p: np.ndarray) -> np.ndarray:
+    """ln P(max of two bins above) = ln(1 - (1 - p)^2) = ln p + ln(2 - p), from ln p."""
+    return log_p + np.log(2.0 - np.exp(log_p))
 
 
 def _floors(
@@ -156,8 +162,8 @@ def _floors(
         return np.ones((n_bands, centre_bins.size)), size, valid & False
     last = np.maximum(lengths - size, 1)[:, None]
     start = np.clip(np.rint(centre_bins).astype(int)[None, :] - reach, 1, last)
-    windows = np.lib.stride_tricks.sliding_window_view(power, size, axis=1)
-    gathered = windows[np.arange(n_bands)[:, None], start]
+    offsets = (np.arange(n_bands) * power.shape[1])[:, None, None]
+    gathered = power.ravel()[offsets + start[:, :, None] + np.arange(size)]
     floors = np.partition(gathered, reach, axis=2)[:, :, reach]
     return np.where(valid, np.maximum(floors, 1e-300), 1.0), size, valid
 
@@ -187,13 +193,23 @@ class CombScan:
     partner: np.ndarray
     weight: np.ndarray
 
-    def comb_log_p(self, counted: np.ndarray) -> np.ndarray:
-        """(B, C, F) ln Fisher p-value of each comb of each family over its ``counted``
-        lines (a sideband pair counts once: each member carries half its weight)."""
+    def best_combs(self, counted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Best comb of each family in each band over its ``counted`` lines, and its ln
+        Fisher p-value, both (B, F). A sideband pair counts once (each member half).
+
+        A comb's p-value falls with its Fisher sum T and rises with its number of lines J, so
+        only the largest T for each J can win: the chi-square tail is evaluated for those.
+        """
         counted = counted & counted[..., self.partner]
         n_lines = np.rint(np.add.reduceat(counted * self.weight, self.starts, axis=2))
         fisher = -2.0 * np.add.reduceat(np.where(counted, self.log_p, 0.0), self.starts, axis=2)
-        return np.where(n_lines > 0, log_chi2_sf_even(fisher, n_lines), 0.0)
+        js = np.arange(1, max(int(n_lines.max()), 1) + 1)
+        per_j = np.where(n_lines[..., None] == js, fisher[..., None], -1.0).max(axis=1)
+        log_p = np.where(per_j >= 0, log_chi2_sf_even(per_j, np.broadcast_to(js, per_j.shape)), 0)
+        best_j = np.argmin(log_p, axis=-1)
+        score = np.where(n_lines == (best_j + 1)[:, None, :], fisher, -1.0)
+        best = np.argmax(score, axis=1)
+        return best, np.take_along_axis(log_p, best_j[..., None], axis=-1)[..., 0]
 
 
 def scan(
@@ -219,7 +235,7 @@ def scan(
     found = lo[None, :, :] + (above > below)
     ratio = np.maximum(below, above) / floors[:, None, :]
     ratio = np.where(valid[:, None, :], ratio, 0.0)
-    log_p = _log_tail_of_max(log_tail_median_ratio(ratio, n_floor), 2)
+    log_p = _log_tail_of_two(log_tail_median_ratio(ratio, n_floor))
     log_p = np.where(valid[:, None, :], log_p, 0.0)
     index = {line: j for j, line in enumerate(lines)}
     partner = np.array([index.get((name, hh, -ss), j) for j, (name, hh, ss) in enumerate(lines)])
@@ -255,17 +271,13 @@ def _distance_to_comb(positions: np.ndarray, fundamental: np.ndarray, shaft: flo
 
 @dataclass(frozen=True)
 class Evaluation:
-    """Scores of every family in every band: (B, C, F) comb ln p-values, the (B, C, J)
-    shared-line mask, the best comb (B, F), and the Bonferroni factor of the combs."""
+    """The best comb of every family in every band, (B, F), its ln p-value (uncorrected),
+    the (B, C, J) shared-line mask and the number of combs scanned (a Bonferroni factor)."""
 
-    comb_log_p: np.ndarray
-    shared: np.ndarray
     best: np.ndarray
+    log_p: np.ndarray
+    shared: np.ndarray
     n_combs: int
-
-    def log_p(self) -> np.ndarray:
-        """(B, F) ln p-value of the best comb of each family in each band (uncorrected)."""
-        return np.take_along_axis(self.comb_log_p, self.best[:, None, :], axis=1)[:, 0, :]
 
 
 def evaluate(evidence: CombScan, competitors: dict[str, str]) -> Evaluation:
@@ -275,8 +287,7 @@ def evaluate(evidence: CombScan, competitors: dict[str, str]) -> Evaluation:
     shaft_bins = evidence.shaft_hz / evidence.step_hz
     near_shaft = np.abs(evidence.positions - shaft_bins * np.rint(evidence.positions / shaft_bins))
     shared = np.broadcast_to(near_shaft <= SHARED_BINS, evidence.log_p.shape).copy()
-    counted = evidence.valid[:, None, :] & ~shared
-    best_plain = np.argmin(evidence.comb_log_p(counted), axis=1)
+    best_plain, _ = evidence.best_combs(evidence.valid[:, None, :] & ~shared)
     ends = [*evidence.starts[1:], len(evidence.lines)]
     for name, rival in competitors.items():
         f, r = names.index(name), names.index(rival)
@@ -286,13 +297,8 @@ def evaluate(evidence: CombScan, competitors: dict[str, str]) -> Evaluation:
             evidence.positions[:, cols], fundamental / evidence.step_hz, shaft_bins
         )
         shared[:, :, cols] |= distance <= SHARED_BINS
-    comb_log_p = evidence.comb_log_p(evidence.valid[:, None, :] & ~shared)
-    return Evaluation(
-        comb_log_p=comb_log_p,
-        shared=shared,
-        best=np.argmin(comb_log_p, axis=1),
-        n_combs=evidence.relative.size,
-    )
+    best, log_p = evidence.best_combs(evidence.valid[:, None, :] & ~shared)
+    return Evaluation(best=best, log_p=log_p, shared=shared, n_combs=evidence.relative.size)
 
 
 def build_indicators(
@@ -312,19 +318,21 @@ def build_indicators(
     out = {}
     for f, family in enumerate(evidence.families):
         c = int(evaluation.best[band, f])
-        score = -float(evaluation.comb_log_p[band, c, f]) / math.log(10)
+        score = -float(evaluation.log_p[band, f]) / math.log(10)
+        cols = np.arange(evidence.starts[f], ends[f])
+        cols = cols[evidence.valid[band, cols]]
+        rows = zip(
+            [evidence.lines[j] for j in cols],
+            evidence.nominal_hz[cols].tolist(),
+            (evidence.found[band, c, cols] * evidence.step_hz).tolist(),
+            evidence.ratio[band, c, cols].tolist(),
+            np.exp(evidence.line_log_p[band, c, cols]).tolist(),
+            evaluation.shared[band, c, cols].tolist(),
+            strict=True,
+        )
         peaks = tuple(
-            HarmonicPeak(
-                harmonic=evidence.lines[j][1],
-                sideband=evidence.lines[j][2],
-                expected_hz=float(evidence.nominal_hz[j]),
-                frequency_hz=float(evidence.found[band, c, j] * evidence.step_hz),
-                peak_to_floor=float(evidence.ratio[band, c, j]),
-                p_value=math.exp(float(evidence.line_log_p[band, c, j])),
-                shared=bool(evaluation.shared[band, c, j]),
-            )
-            for j in range(evidence.starts[f], ends[f])
-            if evidence.valid[band, j]
+            HarmonicPeak(line[1], line[2], nominal, found, ratio, p, shared)
+            for line, nominal, found, ratio, p, shared in rows
         )
         out[family.name] = Indicator(
             name=family.name,

@@ -2,9 +2,9 @@
 
 from backend.models.assets import Axlebox, BearingInstallation, Bogie, Car, Fleet, Train, Wheelset
 from backend.models.base import Base, utc_now
-from backend.models.health import Alarm, AxleboxHealth, Baseline
+from backend.models.health import Alarm, AxleboxHealth
 from backend.models.keys import ApiKey
-from backend.models.windows import DiagnosisRecord, Window, WindowSamples, WindowSpectra
+from backend.models.windows import DiagnosisRecord, Window
 
 __all__ = [
     "Alarm",
@@ -12,7 +12,6 @@ __all__ = [
     "Axlebox",
     "AxleboxHealth",
     "Base",
-    "Baseline",
     "BearingInstallation",
     "Bogie",
     "Car",
@@ -21,7 +20,5 @@ __all__ = [
     "Train",
     "Wheelset",
     "Window",
-    "WindowSamples",
-    "WindowSpectra",
     "utc_now",
 ]

@@ -124,3 +124,6 @@ class BearingInstallation(Base):
     serial_number: Mapped[str | None] = mapped_column(String(100))
     installed_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utc_now)
     removed_at: Mapped[datetime | None] = mapped_column(UTCDateTime())
+    # baseline: running mean and M2 (Welford) of the first healthy windows of this bearing
+    baseline_n: Mapped[int] = mapped_column(Integer, default=0)
+    baseline_statistics: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)

@@ -1,4 +1,4 @@
-"""Per-axlebox health state, learned baselines and alarms."""
+"""Per-axlebox health state (with the votes of its newest windows) and alarms."""
 
 from __future__ import annotations
 
@@ -28,18 +28,11 @@ class AxleboxHealth(Base):
     last_fault: Mapped[str | None] = mapped_column(String(8))
     last_scores: Mapped[dict[str, float] | None] = mapped_column(JSON)
     last_features: Mapped[dict[str, float] | None] = mapped_column(JSON)
-
-
-class Baseline(Base):
-    """Running mean and M2 (Welford) of features and scores of a bearing's first ok windows."""
-
-    __tablename__ = "baselines"
-
-    bearing_id: Mapped[int] = mapped_column(
-        ForeignKey("bearing_installations.id", ondelete="CASCADE"), primary_key=True
+    recent: Mapped[list[list[Any]]] = mapped_column(
+        JSON,
+        default=list,
+        doc="newest K votes of the bearing: [t_s, window, status, fault]",
     )
-    n_windows: Mapped[int] = mapped_column(Integer, default=0)
-    statistics: Mapped[dict[str, Any]] = mapped_column(JSON, default=dict)
 
 
 class Alarm(Base):

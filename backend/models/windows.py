@@ -1,4 +1,7 @@
-"""Ingested windows, their raw samples, diagnosis and down-sampled spectra."""
+"""Ingested windows with their raw samples, and their diagnosis with down-sampled spectra.
+
+The codec of the binary columns is :mod:`backend.services.codec` (float32, compressed).
+"""
 
 from __future__ import annotations
 
@@ -30,17 +33,9 @@ class Window(Base):
     shaft_hz: Mapped[float] = mapped_column(Float)
     unit_received: Mapped[str] = mapped_column(String(8))
     samples_sha256: Mapped[str] = mapped_column(String(64))
-
-
-class WindowSamples(Base):
-    """Raw samples of a window in m/s², float32 byte-shuffled and zlib-compressed."""
-
-    __tablename__ = "window_samples"
-
-    window_id: Mapped[str] = mapped_column(
-        ForeignKey("windows.id", ondelete="CASCADE"), primary_key=True
+    samples: Mapped[bytes | None] = mapped_column(
+        LargeBinary, deferred=True, doc="raw m/s² (codec); null once the retention removed it"
     )
-    data: Mapped[bytes] = mapped_column(LargeBinary)
 
 
 class DiagnosisRecord(Base):
@@ -60,17 +55,12 @@ class DiagnosisRecord(Base):
     features: Mapped[dict[str, float]] = mapped_column(JSON)
     fault_frequencies_hz: Mapped[dict[str, float]] = mapped_column(JSON)
     created_at: Mapped[datetime] = mapped_column(UTCDateTime(), default=utc_now)
-
-
-class WindowSpectra(Base):
-    """Down-sampled spectrum and squared-envelope spectrum (float32, compressed)."""
-
-    __tablename__ = "window_spectra"
-
-    window_id: Mapped[str] = mapped_column(
-        ForeignKey("windows.id", ondelete="CASCADE"), primary_key=True
+    # down-sampled spectrum and squared-envelope spectrum (codec), loaded only when asked for
+    spectrum_hz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True, deferred_group="spectra")
+    spectrum_amplitude: Mapped[bytes] = mapped_column(
+        LargeBinary, deferred=True, deferred_group="spectra"
     )
-    spectrum_hz: Mapped[bytes] = mapped_column(LargeBinary)
-    spectrum_amplitude: Mapped[bytes] = mapped_column(LargeBinary)
-    envelope_hz: Mapped[bytes] = mapped_column(LargeBinary)
-    envelope_amplitude: Mapped[bytes] = mapped_column(LargeBinary)
+    envelope_hz: Mapped[bytes] = mapped_column(LargeBinary, deferred=True, deferred_group="spectra")
+    envelope_amplitude: Mapped[bytes] = mapped_column(
+        LargeBinary, deferred=True, deferred_group="spectra"
+    )

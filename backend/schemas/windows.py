@@ -77,11 +77,16 @@ class Marker(BaseModel):
 
 
 class IndicatorOut(BaseModel):
+    """Evidence for one defect frequency: ``score`` against the alarm ``threshold`` and the
+    ``warning_threshold``; ``margin`` = score / threshold; ``p_value`` of noise scoring as high."""
+
     frequency_hz: float
     score: float
     threshold: float
+    warning_threshold: float
     margin: float
     exceeded: bool
+    p_value: float
 
 
 class DiagnosisOut(BaseModel):

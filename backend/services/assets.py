@@ -15,7 +15,6 @@ from backend.models import (
     Alarm,
     Axlebox,
     AxleboxHealth,
-    Baseline,
     BearingInstallation,
     Bogie,
     Car,
@@ -154,10 +153,11 @@ def _install(session: Session, axlebox_id: str, bearing: ResolvedBearing) -> Bea
         fault_orders=bearing.fault_orders,
         serial_number=bearing.serial_number,
         installed_at=utc_now(),
+        baseline_n=0,
+        baseline_statistics={},
     )
     session.add(row)
     session.flush()
-    session.add(Baseline(bearing_id=row.id, n_windows=0, statistics={}))
     return row
 
 
@@ -257,6 +257,7 @@ def replace_bearing(session: Session, axlebox_id: str, spec: BearingSpec) -> Axl
         alarm.state, alarm.cleared_at, alarm.clear_reason = "cleared", now, "bearing_replaced"
     if health is not None:
         health.state, health.warning_active, health.since = "ok", False, now
+        health.recent = []
     session.flush()
     return box
 
@@ -264,7 +265,7 @@ def replace_bearing(session: Session, axlebox_id: str, spec: BearingSpec) -> Axl
 def axlebox_views(
     session: Session, boxes: list[Axlebox], target_windows: int
 ) -> list[dict[str, Any]]:
-    """Axlebox detail dicts (bearing, baseline, health) with three bulk queries."""
+    """Axlebox detail dicts (bearing, baseline, health) with two bulk queries."""
     ids = [b.id for b in boxes]
     if not ids:
         return []
@@ -274,12 +275,6 @@ def axlebox_views(
             select(BearingInstallation).where(
                 BearingInstallation.axlebox_id.in_(ids), BearingInstallation.removed_at.is_(None)
             )
-        )
-    }
-    baselines = {
-        row.bearing_id: row
-        for row in session.scalars(
-            select(Baseline).where(Baseline.bearing_id.in_([b.id for b in bearings.values()]))
         )
     }
     health = {
@@ -299,7 +294,7 @@ def axlebox_views(
                 "side": box.side,
                 "wheel_radius_m": box.wheel_radius_m,
                 "bearing": bearing_view(bearing),
-                "baseline": baseline_view(baselines.get(bearing.id), target_windows),
+                "baseline": baseline_view(bearing, target_windows),
                 "health": health_view(health.get(box.id)),
             }
         )
@@ -318,9 +313,9 @@ def bearing_view(row: BearingInstallation) -> dict[str, Any]:
     }
 
 
-def baseline_view(row: Baseline | None, target_windows: int) -> dict[str, Any]:
-    n = row.n_windows if row is not None else 0
-    summary = summarise(row.statistics if row is not None else {}, n)
+def baseline_view(bearing: BearingInstallation, target_windows: int) -> dict[str, Any]:
+    n = bearing.baseline_n
+    summary = summarise(bearing.baseline_statistics, n)
     return {
         "state": "ready" if n >= target_windows else "learning",
         "n_windows": n,

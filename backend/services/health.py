@@ -1,8 +1,10 @@
 """Health of an axlebox after each diagnosed window: baseline learning, alarms, state.
 
 Every diagnosed window votes: for each fault type, "in alarm with this fault"; for the
-warning, "at warning or above". :mod:`backend.services.hysteresis` turns the votes of the
-current bearing's newest windows into raised/cleared alarms and an active/inactive warning.
+warning, "at warning or above". The health row keeps the votes of the current bearing's
+newest K windows (by recording time, so late windows fall into place);
+:mod:`backend.services.hysteresis` turns them into raised/cleared alarms and an
+active/inactive warning. All of it happens under a lock on the health row.
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from backend.models import (
     Alarm,
     Axlebox,
     AxleboxHealth,
-    Baseline,
+    BearingInstallation,
     DiagnosisRecord,
     Window,
     utc_now,
@@ -27,6 +29,8 @@ from backend.services.hysteresis import HysteresisPolicy, next_active
 
 FAULT_TYPES = ("outer", "inner")
 LEVEL = {"ok": 0, "warning": 1, "alarm": 2}
+
+Vote = tuple[str, str, str]  # window id, status, fault
 
 
 @dataclass(frozen=True)
@@ -52,35 +56,32 @@ def _evidence(record: DiagnosisRecord) -> dict[str, Any]:
     }
 
 
-def _update_baseline(session: Session, window: Window, record: DiagnosisRecord, target: int):
-    if record.status != "ok":
+def _learn_baseline(bearing: BearingInstallation, record: DiagnosisRecord, target: int) -> None:
+    if record.status != "ok" or bearing.baseline_n >= target:
         return
-    baseline = session.get(Baseline, window.bearing_id)
-    if baseline is None or baseline.n_windows >= target:
-        return
-    baseline.statistics = update_statistics(
-        baseline.statistics, baseline.n_windows, record.features, scores_of(record.indicators)
+    bearing.baseline_statistics = update_statistics(
+        bearing.baseline_statistics,
+        bearing.baseline_n,
+        record.features,
+        scores_of(record.indicators),
     )
-    baseline.n_windows += 1
+    bearing.baseline_n += 1
 
 
-def _recent_votes(session: Session, window: Window, k: int) -> list[tuple[str, str, str]]:
-    """(window id, status, fault) of the bearing's newest ``k`` diagnosed windows."""
-    rows = session.execute(
-        select(Window.id, DiagnosisRecord.status, DiagnosisRecord.fault)
-        .join(DiagnosisRecord, DiagnosisRecord.window_id == Window.id)
-        .where(Window.axlebox_id == window.axlebox_id, Window.bearing_id == window.bearing_id)
-        .order_by(Window.recorded_at.desc(), Window.id.desc())
-        .limit(k)
-    ).all()
-    return [(r[0], r[1], r[2]) for r in rows]
+def _add_vote(health: AxleboxHealth, window: Window, record: DiagnosisRecord, k: int) -> list[Vote]:
+    """Insert this window's vote by recording time, keep the newest ``k``; newest first."""
+    entry = [window.recorded_at.timestamp(), window.id, record.status, record.fault]
+    recent = sorted([*health.recent, entry], key=lambda v: (v[0], v[1]), reverse=True)[:k]
+    health.recent = recent
+    return [(v[1], v[2], v[3]) for v in recent]
 
 
 def _next_alarm(
     session: Session,
     alarm: Alarm | None,
     fault: str,
-    votes: list[tuple[str, str, str]],
+    votes: list[Vote],
+    train_id: str,
     window: Window,
     record: DiagnosisRecord,
     policy: HysteresisPolicy,
@@ -91,7 +92,6 @@ def _next_alarm(
     now = utc_now()
     if alarm is None and active:
         exceeding = [wid for (wid, _, _), e in zip(votes, exceeded, strict=True) if e]
-        train_id = session.scalar(select(Axlebox.train_id).where(Axlebox.id == window.axlebox_id))
         alarm = Alarm(
             axlebox_id=window.axlebox_id,
             train_id=train_id,
@@ -118,23 +118,37 @@ def _next_alarm(
 
 def update_health(
     session: Session, window: Window, record: DiagnosisRecord, policy: HealthPolicy
-) -> AxleboxHealth:
-    """Fold one newly stored diagnosis into baseline, alarms and health state."""
-    health = session.scalar(
-        select(AxleboxHealth).where(AxleboxHealth.axlebox_id == window.axlebox_id).with_for_update()
-    )
-    assert health is not None
-    _update_baseline(session, window, record, policy.baseline_windows)
-    votes = _recent_votes(session, window, policy.hysteresis.k)
-    open_alarms = {
-        a.fault: a
-        for a in session.scalars(
-            select(Alarm).where(Alarm.axlebox_id == window.axlebox_id, Alarm.state == "open")
-        )
-    }
+) -> tuple[str, list[int]]:
+    """Fold one newly stored diagnosis into baseline, alarms and health state.
+
+    Returns the axlebox's health state and the ids of its open alarms. A window of a
+    bearing that has been replaced meanwhile is stored but changes neither.
+    """
+    health, bearing, train_id = session.execute(
+        select(AxleboxHealth, BearingInstallation, Axlebox.train_id)
+        .join(Axlebox, Axlebox.id == AxleboxHealth.axlebox_id)
+        .join(BearingInstallation, BearingInstallation.id == window.bearing_id)
+        .where(AxleboxHealth.axlebox_id == window.axlebox_id)
+        .with_for_update(of=AxleboxHealth)
+    ).one()
+    open_alarms: dict[str, Alarm] = {}
+    if health.state == "alarm":  # the state is "alarm" exactly while alarms are open
+        query = select(Alarm).where(Alarm.axlebox_id == window.axlebox_id, Alarm.state == "open")
+        open_alarms = {a.fault: a for a in session.scalars(query)}
+    if bearing.removed_at is not None:
+        return health.state, sorted(a.id for a in open_alarms.values())
+    _learn_baseline(bearing, record, policy.baseline_windows)
+    votes = _add_vote(health, window, record, policy.hysteresis.k)
     for fault in FAULT_TYPES:
         alarm = _next_alarm(
-            session, open_alarms.pop(fault, None), fault, votes, window, record, policy.hysteresis
+            session,
+            open_alarms.pop(fault, None),
+            fault,
+            votes,
+            train_id,
+            window,
+            record,
+            policy.hysteresis,
         )
         if alarm is not None:
             open_alarms[fault] = alarm
@@ -151,7 +165,7 @@ def update_health(
         health.last_scores = scores_of(record.indicators)
         health.last_features = record.features
     session.flush()
-    return health
+    return health.state, sorted(a.id for a in open_alarms.values())
 
 
 def open_alarm_ids(session: Session, axlebox_id: str) -> list[int]:

@@ -1,6 +1,6 @@
 """Window ingestion in two steps that a queue can later run apart:
 
-1. :func:`store_window` validates nothing more and writes the window and its raw samples;
+1. :func:`store_window` writes the window with its raw samples (validated before);
 2. :func:`record_diagnosis` writes diagnosis, features and spectra and updates health and
    alarms; it is idempotent per window id.
 
@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
-from sqlalchemy import delete, select
+from sqlalchemy import insert, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -30,11 +30,10 @@ from backend.errors import ApiError, invalid, not_found
 from backend.models import (
     Axlebox,
     AxleboxHealth,
+    Base,
     BearingInstallation,
     DiagnosisRecord,
     Window,
-    WindowSamples,
-    WindowSpectra,
     utc_now,
 )
 from backend.schemas.windows import WindowMeta
@@ -114,14 +113,17 @@ def parse_json_window(body: bytes, limits: Limits) -> WindowData:
         raise invalid("body", "must be a JSON object")
     if "samples" not in parsed:
         raise invalid("samples", "field required")
-    samples = parsed.pop("samples")
-    if not isinstance(samples, list) or not all(type(v) in (int, float) for v in samples):
+    try:
+        samples = np.array(parsed.pop("samples"))
+    except (ValueError, TypeError, OverflowError):  # ragged nesting, huge integers
+        samples = np.array(None)
+    if samples.ndim != 1 or (samples.size and samples.dtype.kind not in "iuf"):
         raise invalid("samples", "must be a flat array of numbers")
     try:
         meta = WindowMeta.model_validate(parsed)
     except ValidationError as exc:
         raise _pydantic_error(exc) from exc
-    return check_window(meta, np.asarray(samples, dtype=float), limits)
+    return check_window(meta, samples.astype(float), limits)
 
 
 def parse_binary_window(query: Mapping[str, str], body: bytes, limits: Limits) -> WindowData:
@@ -153,6 +155,13 @@ def run_detection(
         raise invalid("samples", str(exc)) from exc
 
 
+def insert_row(session: Session, row: Base) -> None:
+    """INSERT a fully populated new row with one Core statement, without the ORM unit of work
+    (the ingestion hot path); the object stays a transient, read-only record."""
+    table = row.__table__
+    session.execute(insert(table), [{c.key: getattr(row, c.key) for c in table.columns}])
+
+
 def store_window(session: Session, data: WindowData, bearing_id: int, shaft_hz: float) -> Window:
     """Step 1: write the window and its compressed raw samples."""
     meta = data.meta
@@ -168,10 +177,9 @@ def store_window(session: Session, data: WindowData, bearing_id: int, shaft_hz: 
         shaft_hz=shaft_hz,
         unit_received=meta.unit,
         samples_sha256=data.sha256,
+        samples=encode_float32(data.samples_m_s2),
     )
-    session.add(window)
-    session.add(WindowSamples(window_id=window.id, data=encode_float32(data.samples_m_s2)))
-    session.flush()
+    insert_row(session, window)
     return window
 
 
@@ -196,9 +204,12 @@ def _indicator_dict(diagnosis: Diagnosis) -> dict[str, dict[str, Any]]:
 
 def record_diagnosis(
     session: Session, window: Window, diagnosis: Diagnosis, policy: HealthPolicy
-) -> DiagnosisRecord:
+) -> tuple[DiagnosisRecord, str, list[int]]:
     """Step 2: store diagnosis and spectra and update health (once per window: the primary
-    key refuses a second diagnosis; :func:`diagnose_stored_window` checks before)."""
+    key refuses a second diagnosis; :func:`diagnose_stored_window` checks before).
+
+    Returns the record, the axlebox health state and the ids of its open alarms.
+    """
     record = DiagnosisRecord(
         window_id=window.id,
         status=diagnosis.status,
@@ -210,27 +221,20 @@ def record_diagnosis(
         features=_finite(diagnosis.features),
         fault_frequencies_hz=_finite(diagnosis.fault_frequencies_hz),
         created_at=utc_now(),
+        spectrum_hz=encode_float32(diagnosis.spectrum.frequency_hz),
+        spectrum_amplitude=encode_float32(diagnosis.spectrum.amplitude),
+        envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz),
+        envelope_amplitude=encode_float32(diagnosis.envelope_spectrum.amplitude),
     )
-    session.add(record)
-    session.add(
-        WindowSpectra(
-            window_id=window.id,
-            spectrum_hz=encode_float32(diagnosis.spectrum.frequency_hz),
-            spectrum_amplitude=encode_float32(diagnosis.spectrum.amplitude),
-            envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz),
-            envelope_amplitude=encode_float32(diagnosis.envelope_spectrum.amplitude),
-        )
-    )
-    session.flush()
-    update_health(session, window, record, policy)
-    return record
+    insert_row(session, record)
+    state, open_ids = update_health(session, window, record, policy)
+    return record, state, open_ids
 
 
-def ingest_result(session: Session, window: Window) -> dict[str, Any]:
+def ingest_result(
+    window: Window, record: DiagnosisRecord, health: str, open_ids: list[int]
+) -> dict[str, Any]:
     """The answer to an ingested (or re-sent) window."""
-    record = session.get(DiagnosisRecord, window.id)
-    health = session.get(AxleboxHealth, window.axlebox_id)
-    assert record is not None and health is not None
     return {
         "window_id": window.id,
         "axlebox_id": window.axlebox_id,
@@ -238,8 +242,8 @@ def ingest_result(session: Session, window: Window) -> dict[str, Any]:
         "status": record.status,
         "fault": record.fault,
         "confidence": record.confidence,
-        "health": health.state,
-        "open_alarm_ids": open_alarm_ids(session, window.axlebox_id),
+        "health": health,
+        "open_alarm_ids": open_ids,
     }
 
 
@@ -250,7 +254,11 @@ def _replay(session: Session, window: Window, data: WindowData) -> dict[str, Any
             f"window_id {window.id} was stored before with other content",
             [{"field": "window_id", "message": "already used for another window"}],
         )
-    return ingest_result(session, window)
+    record = session.get(DiagnosisRecord, window.id)
+    health = session.get(AxleboxHealth, window.axlebox_id)
+    assert record is not None and health is not None
+    open_ids = open_alarm_ids(session, window.axlebox_id)
+    return ingest_result(window, record, health.state, open_ids)
 
 
 def ingest_window(
@@ -259,17 +267,22 @@ def ingest_window(
     """Inline ingestion (blocking: run it in a worker thread). Returns (result, created)."""
     window_id = str(data.meta.window_id)
     with sessions() as session:
-        existing = session.get(Window, window_id)
-        if existing is not None:
-            return _replay(session, existing, data), False
         slot = session.execute(
-            select(Axlebox.wheel_radius_m, BearingInstallation.id, BearingInstallation.fault_orders)
+            select(
+                Axlebox.wheel_radius_m,
+                BearingInstallation.id,
+                BearingInstallation.fault_orders,
+                select(Window.id).where(Window.id == window_id).scalar_subquery(),
+            )
             .join(BearingInstallation, BearingInstallation.axlebox_id == Axlebox.id)
             .where(Axlebox.id == data.meta.axlebox_id, BearingInstallation.removed_at.is_(None))
         ).first()
+        existing = session.get(Window, window_id) if slot is None or slot[3] else None
+        if existing is not None:
+            return _replay(session, existing, data), False
         if slot is None:
             raise not_found("axlebox", data.meta.axlebox_id)
-        wheel_radius_m, bearing_id, orders = slot
+        wheel_radius_m, bearing_id, orders, _ = slot
     try:
         shaft_hz = shaft_hz_of(data.meta, wheel_radius_m)
     except DetectionError as exc:
@@ -280,8 +293,9 @@ def ingest_window(
     try:
         with transaction(sessions) as session:
             window = store_window(session, data, bearing_id, shaft_hz)
-            record_diagnosis(session, window, diagnosis, policy)
-            return ingest_result(session, window), True
+            return ingest_result(
+                window, *record_diagnosis(session, window, diagnosis, policy)
+            ), True
     except IntegrityError:
         with sessions() as session:
             existing = session.get(Window, window_id)
@@ -301,10 +315,9 @@ def diagnose_stored_window(
         done = session.get(DiagnosisRecord, window_id)
         if done is not None:
             return done
-        raw = session.get(WindowSamples, window_id)
-        if raw is None:
+        if window.samples is None:
             raise ApiError(410, f"raw samples of window {window_id} are no longer kept")
-        samples = decode_float32(raw.data).astype(float)
+        samples = decode_float32(window.samples).astype(float)
         bearing = session.get(BearingInstallation, window.bearing_id)
         assert bearing is not None
         orders = bearing.fault_orders
@@ -313,7 +326,7 @@ def diagnose_stored_window(
         with transaction(sessions) as session:
             window = session.get(Window, window_id)
             assert window is not None
-            return record_diagnosis(session, window, diagnosis, policy)
+            return record_diagnosis(session, window, diagnosis, policy)[0]
     except IntegrityError:  # diagnosed concurrently by another worker
         with sessions() as session:
             done = session.get(DiagnosisRecord, window_id)
@@ -323,13 +336,16 @@ def diagnose_stored_window(
 
 
 def purge_raw_samples(session: Session, retention_days: int, now: datetime | None = None) -> int:
-    """Delete raw samples of windows received more than ``retention_days`` ago (0: keep all).
+    """Remove raw samples of windows received more than ``retention_days`` ago (0: keep all).
 
     Returns the number of windows whose samples were removed.
     """
     if retention_days <= 0:
         return 0
     cutoff = (now or utc_now()) - timedelta(days=retention_days)
-    old = select(Window.id).where(Window.received_at < cutoff)
-    result = session.execute(delete(WindowSamples).where(WindowSamples.window_id.in_(old)))
+    result = session.execute(
+        update(Window)
+        .where(Window.received_at < cutoff, Window.samples.is_not(None))
+        .values(samples=None)
+    )
     return int(result.rowcount or 0)

@@ -11,20 +11,17 @@ from typing import Any
 
 import numpy as np
 from sqlalchemy import Row, select, tuple_
-from sqlalchemy.orm import Session
+from sqlalchemy.orm import Session, undefer_group
 
 from backend.errors import ApiError, invalid, not_found
 from backend.models import (
     Alarm,
     Axlebox,
     AxleboxHealth,
-    Baseline,
     BearingInstallation,
     DiagnosisRecord,
     Train,
     Window,
-    WindowSamples,
-    WindowSpectra,
     utc_now,
 )
 from backend.services.assets import baseline_view, current_bearing, get_axlebox
@@ -199,12 +196,10 @@ def trend(
             next_cursor = encode_cursor(rows[-1].recorded_at, rows[-1].id)
         points = [_point(r) for r in rows]
     bearing = current_bearing(session, axlebox_id)
-    baseline = baseline_view(session.get(Baseline, bearing.id), baseline_windows)
+    baseline = baseline_view(bearing, baseline_windows)
     summary = None
     if baseline["state"] == "ready":
-        row = session.get(Baseline, bearing.id)
-        assert row is not None
-        summary = summarise(row.statistics, row.n_windows)
+        summary = summarise(bearing.baseline_statistics, bearing.baseline_n)
     for point in points:
         scores = {k: v["score"] for k, v in point["indicators"].items()}
         point["relative"] = (
@@ -262,13 +257,12 @@ def _get_window(session: Session, window_id: str) -> Window:
 def window_detail(session: Session, window_id: str) -> dict[str, Any]:
     """One window's full diagnosis with spectrum, SES and fault-frequency markers."""
     window = _get_window(session, window_id)
-    record = session.get(DiagnosisRecord, window_id)
-    spectra = session.get(WindowSpectra, window_id)
+    record = session.get(DiagnosisRecord, window_id, options=[undefer_group("spectra")])
     bearing = session.get(BearingInstallation, window.bearing_id)
-    if record is None or spectra is None or bearing is None:
+    if record is None or bearing is None:
         raise ApiError(404, f"window {window_id} has not been diagnosed yet")
-    raw = session.scalar(
-        select(WindowSamples.window_id).where(WindowSamples.window_id == window_id)
+    raw_available = session.scalar(
+        select(Window.samples.is_not(None)).where(Window.id == window_id)
     )
     return {
         "window_id": window.id,
@@ -282,7 +276,7 @@ def window_detail(session: Session, window_id: str) -> dict[str, Any]:
         "speed_kmh": window.speed_kmh,
         "shaft_hz": window.shaft_hz,
         "unit_received": window.unit_received,
-        "raw_available": raw is not None,
+        "raw_available": bool(raw_available),
         "diagnosis": {
             "status": record.status,
             "fault": record.fault,
@@ -293,12 +287,12 @@ def window_detail(session: Session, window_id: str) -> dict[str, Any]:
             "fault_frequencies_hz": record.fault_frequencies_hz,
         },
         "spectrum": {
-            "frequency_hz": decode_float32(spectra.spectrum_hz).tolist(),
-            "amplitude": decode_float32(spectra.spectrum_amplitude).tolist(),
+            "frequency_hz": decode_float32(record.spectrum_hz).tolist(),
+            "amplitude": decode_float32(record.spectrum_amplitude).tolist(),
         },
         "envelope_spectrum": {
-            "frequency_hz": decode_float32(spectra.envelope_hz).tolist(),
-            "amplitude": decode_float32(spectra.envelope_amplitude).tolist(),
+            "frequency_hz": decode_float32(record.envelope_hz).tolist(),
+            "amplitude": decode_float32(record.envelope_amplitude).tolist(),
         },
         "markers": window_markers(bearing.fault_orders, window.shaft_hz),
     }
@@ -307,10 +301,9 @@ def window_detail(session: Session, window_id: str) -> dict[str, Any]:
 def window_samples(session: Session, window_id: str) -> tuple[Window, np.ndarray]:
     """The raw samples of a window in m/s² (float32); 410 if retention removed them."""
     window = _get_window(session, window_id)
-    raw = session.get(WindowSamples, window_id)
-    if raw is None:
+    if window.samples is None:
         raise ApiError(410, f"raw samples of window {window_id} are no longer kept (retention)")
-    return window, decode_float32(raw.data)
+    return window, decode_float32(window.samples)
 
 
 def waterfall(
@@ -342,8 +335,14 @@ def waterfall(
     chosen = [sorted({int(b[round(p * (b.size - 1))]) for p in picks}) for b in buckets]
     wanted = [rows[i].id for group in chosen for i in group]
     spectra = {
-        s.window_id: (decode_float32(s.envelope_hz), decode_float32(s.envelope_amplitude))
-        for s in session.scalars(select(WindowSpectra).where(WindowSpectra.window_id.in_(wanted)))
+        wid: (decode_float32(hz), decode_float32(amplitude))
+        for wid, hz, amplitude in session.execute(
+            select(
+                DiagnosisRecord.window_id,
+                DiagnosisRecord.envelope_hz,
+                DiagnosisRecord.envelope_amplitude,
+            ).where(DiagnosisRecord.window_id.in_(wanted))
+        )
     }
     top = max_frequency_hz or min(float(f[-1]) for f, _ in spectra.values())
     grid = np.linspace(0.0, top, max_frequencies)

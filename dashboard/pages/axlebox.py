@@ -23,7 +23,7 @@ from dashboard.links import build_query, fleet_href
 
 TREND_MAX_POINTS = 400
 WATERFALL_MAX_TIMES = 100
-WATERFALL_MAX_FREQUENCIES = 1024
+WATERFALL_MAX_FREQUENCIES = 256
 WAVEFORM_MAX_POINTS = 2000
 GRAPH_CONFIG = {"displaylogo": False, "responsive": True}
 
@@ -161,6 +161,18 @@ def _definition_list(rows: list[tuple[str, Any]]) -> html.Dl:
     return html.Dl(items, className="row mb-0 small")
 
 
+def geometry_row(name: str, value: float) -> tuple[str, str]:
+    """A bearing-geometry field as (label, value with unit): lengths ``*_m`` shown in mm,
+    angles ``*_deg`` in degrees, counts ``n_*`` as integers."""
+    if name.endswith("_m"):
+        return name[:-2].replace("_", " "), f"{1000 * value:.1f} mm"
+    if name.endswith("_deg"):
+        return name[:-4].replace("_", " "), f"{value:.1f}°"
+    if name.startswith("n_"):
+        return f"number of {name[2:].replace('_', ' ')}", f"{value:.0f}"
+    return name.replace("_", " "), f"{value:.4g}"
+
+
 def info_view(axlebox: dict[str, Any]) -> list[Any]:
     """Cards with the slot's health, position, installed bearing and baseline."""
     health = axlebox.get("health") or {}
@@ -194,13 +206,7 @@ def info_view(axlebox: dict[str, Any]) -> list[Any]:
         ("serial number", bearing.get("serial_number") or "–"),
         ("installed", display_time(bearing.get("installed_at"))),
     ]
-    if geometry:
-        bearing_rows += [
-            ("rollers", str(geometry["n_rollers"])),
-            ("roller diameter", f"{1000 * geometry['roller_diameter_m']:.1f} mm"),
-            ("pitch diameter", f"{1000 * geometry['pitch_diameter_m']:.1f} mm"),
-            ("contact angle", f"{geometry['contact_angle_deg']:.1f}°"),
-        ]
+    bearing_rows += [geometry_row(name, value) for name, value in geometry.items()]
     bearing_rows += [
         (f"{name.upper()} order", f"{value:.3f} × shaft rate") for name, value in orders.items()
     ]
@@ -376,12 +382,14 @@ def register(app: Dash, client: BackendClient) -> None:
     )
     @guarded
     def render_waterfall(axlebox_id: str, time_range: dict[str, str | None]) -> Any:
+        start, end = time_range.get("start"), time_range.get("end")
+        points = client.trend(axlebox_id, 2, start, end)["points"]
+        if not points:
+            return dbc.Alert("No envelope spectra in this time range.", color="info")
+        orders = client.axlebox(axlebox_id)["bearing"]["fault_orders"]
+        top_hz = figures.waterfall_span_hz(orders, max(p["shaft_hz"] for p in points))
         waterfall = client.waterfall(
-            axlebox_id,
-            WATERFALL_MAX_TIMES,
-            WATERFALL_MAX_FREQUENCIES,
-            time_range.get("start"),
-            time_range.get("end"),
+            axlebox_id, WATERFALL_MAX_TIMES, WATERFALL_MAX_FREQUENCIES, top_hz, start, end
         )
         return _graph("axlebox-waterfall-graph", figures.waterfall_figure(waterfall))
 

@@ -4,15 +4,14 @@ A process takes a share of the fleet's cars (round-robin), simulates window afte
 for all of them and writes each axlebox window to its car's queue. It runs ahead of the
 run clock (up to ``lookahead_s`` in real time, without limit in ``--fast``) and waits
 while a queue is full, so a slow backend slows the simulation instead of losing windows.
-Counters and the "done" flags live in shared memory for the progress line.
+Counters, "done" flags and the stop flag are lock-free shared memory (each counter has a
+single writer), so a process terminated at any point cannot leave a lock held.
 """
 
 from __future__ import annotations
 
 import logging
 import multiprocessing as mp
-import multiprocessing.sharedctypes
-import multiprocessing.synchronize
 import os
 import signal
 import threading
@@ -20,6 +19,7 @@ import time
 import uuid
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from simulator.worker.assets import backend_axlebox_id
 from simulator.worker.disk_queue import DiskQueue, QueueFull, SensorWindow
@@ -32,6 +32,7 @@ log = logging.getLogger("axlewatch.worker")
 # Per car, in the shared counters array: windows simulated, run time simulated (s), done flag.
 SIMULATED, RUN_S, DONE = range(3)
 N_COUNTERS = 3
+STOP_POLL_S = 0.2
 
 
 @dataclass(frozen=True)
@@ -72,7 +73,7 @@ def put_waiting(queue: DiskQueue, window: SensorWindow, stop: threading.Event) -
                 return False
 
 
-def produce(plan: ProductionPlan, stop: threading.Event, counters: mp.sharedctypes.Array) -> None:
+def produce(plan: ProductionPlan, stop: threading.Event, counters: Any) -> None:
     """Simulate the plan's cars window by window into their queues until done or ``stop``."""
     from simulator.worker.car_simulation import CarSimulation
 
@@ -104,46 +105,42 @@ def produce(plan: ProductionPlan, stop: threading.Event, counters: mp.sharedctyp
                     )
                     if not put_waiting(queues[unit.index], window, stop):
                         return
-                with counters.get_lock():
-                    base = unit.index * N_COUNTERS
-                    counters[base + SIMULATED] += len(signals)
-                    counters[base + RUN_S] = planned.t0_s + sensor.window_s
+                    counters[unit.index * N_COUNTERS + SIMULATED] += 1
+                counters[unit.index * N_COUNTERS + RUN_S] = planned.t0_s + sensor.window_s
     finally:
-        with counters.get_lock():
-            for unit in plan.units:
-                counters[unit.index * N_COUNTERS + DONE] = 1.0
+        for unit in plan.units:
+            counters[unit.index * N_COUNTERS + DONE] = 1.0
 
 
-def watch_parent(parent_pid: int, stop: mp.synchronize.Event) -> None:
-    """Set ``stop`` if the parent process goes away (killed without a clean stop)."""
-    while not stop.wait(1.0):
-        if os.getppid() != parent_pid:
+def watch_stop_flag(flag: Any, parent_pid: int, stop: threading.Event) -> None:
+    """Set ``stop`` when the parent raises ``flag`` or goes away (killed without a stop)."""
+    while not stop.wait(STOP_POLL_S):
+        if flag.value or os.getppid() != parent_pid:
             stop.set()
 
 
-def process_main(
-    plan: ProductionPlan, stop: mp.synchronize.Event, counters: object, parent_pid: int
-) -> None:
+def process_main(plan: ProductionPlan, flag: Any, counters: Any, parent_pid: int) -> None:
     """Entry point of a spawned simulation process: the parent handles the signals."""
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_IGN)
-    threading.Thread(target=watch_parent, args=(parent_pid, stop), daemon=True).start()
+    stop = threading.Event()
+    threading.Thread(target=watch_stop_flag, args=(flag, parent_pid, stop), daemon=True).start()
     started = time.monotonic()
-    produce(plan, stop, counters)  # type: ignore[arg-type]
+    produce(plan, stop, counters)
     log.debug("simulation process done in %.1f s", time.monotonic() - started)
 
 
 class SimulationProcesses:
     """The simulation processes of a run (spawned), cars shared round-robin among them."""
 
-    def __init__(self, plans: list[ProductionPlan], counters: mp.sharedctypes.Array) -> None:
+    def __init__(self, plans: list[ProductionPlan], counters: Any) -> None:
         context = mp.get_context("spawn")
         self.counters = counters
-        self.stop_event = context.Event()
+        self.stop_flag = context.RawValue("b", 0)
         self.processes = [
             context.Process(
                 target=process_main,
-                args=(plan, self.stop_event, counters, os.getpid()),
+                args=(plan, self.stop_flag, counters, os.getpid()),
                 name=f"simulate-{k}",
                 daemon=True,
             )
@@ -162,12 +159,13 @@ class SimulationProcesses:
         """How many processes ended with an error."""
         return sum(p.exitcode not in (0, None) for p in self.processes)
 
-    def stop(self, timeout_s: float = 5.0) -> None:
-        """Ask every process to end; terminate those still busy after ``timeout_s``."""
-        self.stop_event.set()
+    def stop(self, timeout_s: float = 1.0) -> None:
+        """Ask every process to end; kill those still busy after ``timeout_s`` (a window
+        being simulated is not in a queue yet, so nothing produced is lost)."""
+        self.stop_flag.value = 1
         deadline = time.monotonic() + timeout_s
         for process in self.processes:
             process.join(max(0.0, deadline - time.monotonic()))
             if process.is_alive():
-                process.terminate()
+                process.kill()
                 process.join()

@@ -116,7 +116,7 @@ class Run:
         self.started = time.monotonic()
         self.stats = DeliveryStats()
         self.units = car_units(fleet, options.queue_root)
-        self.counters = mp.get_context("spawn").Array("d", N_COUNTERS * len(self.units))
+        self.counters = mp.get_context("spawn").RawArray("d", N_COUNTERS * len(self.units))
         self.client = BackendClient(
             options.backend_url,
             options.api_key,

@@ -51,7 +51,7 @@ def deliver(
     while not signals.abort.is_set():
         head = queue.peek()
         if head is None:
-            if production_done() or signals.stop.is_set():
+            if production_done():
                 return
             signals.abort.wait(IDLE_POLL_S)
             continue

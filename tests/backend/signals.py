@@ -17,13 +17,13 @@ def shaft_hz(speed_kmh: float = SPEED_KMH, wheel_radius_m: float = WHEEL_RADIUS_
     return speed_kmh / 3.6 / (2 * np.pi * wheel_radius_m)
 
 
-def healthy(seed: int, duration_s: float = 1.0, fs: float = FS_HZ) -> np.ndarray:
+def healthy(seed: int, duration_s: float = 0.5, fs: float = FS_HZ) -> np.ndarray:
     """Gaussian broadband vibration, 1 m/s² RMS."""
     rng = np.random.default_rng(seed)
     return rng.normal(0.0, 1.0, int(duration_s * fs))
 
 
-def outer_race_fault(seed: int, duration_s: float = 1.0, fs: float = FS_HZ) -> np.ndarray:
+def outer_race_fault(seed: int, duration_s: float = 0.5, fs: float = FS_HZ) -> np.ndarray:
     """Healthy noise plus decaying 4 kHz bursts at BPFO (with 1 % jitter), amplitude 6 m/s²."""
     rng = np.random.default_rng(seed)
     n = int(duration_s * fs)

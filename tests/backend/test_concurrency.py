@@ -17,7 +17,7 @@ from sqlalchemy import func, select
 
 from backend.db import make_engine, make_session_factory
 from backend.migrate import upgrade_database
-from backend.models import DiagnosisRecord, Window, WindowSamples, WindowSpectra
+from backend.models import DiagnosisRecord, Window
 from backend.security import create_key
 from tests.backend.conftest import T0, train_body
 from tests.backend.server import BackendProcess
@@ -68,16 +68,15 @@ def counts(database_url: str) -> dict[str, int]:
     engine = make_engine(database_url, pool_size=1)
     try:
         with make_session_factory(engine)() as session:
+            count = select(func.count()).select_from
             out = {
-                m.__tablename__: session.scalar(select(func.count()).select_from(m)) or 0
-                for m in (Window, WindowSamples, DiagnosisRecord, WindowSpectra)
+                "windows": session.scalar(count(Window)) or 0,
+                "diagnoses": session.scalar(count(DiagnosisRecord)) or 0,
             }
             complete = (
-                select(func.count())
-                .select_from(Window)
+                count(Window)
                 .join(DiagnosisRecord, DiagnosisRecord.window_id == Window.id)
-                .join(WindowSpectra, WindowSpectra.window_id == Window.id)
-                .join(WindowSamples, WindowSamples.window_id == Window.id)
+                .where(Window.samples.is_not(None), DiagnosisRecord.envelope_hz.is_not(None))
             )
             out["complete"] = session.scalar(complete) or 0
             out["ids"] = set(session.scalars(select(Window.id)))  # type: ignore[assignment]
@@ -111,7 +110,7 @@ def test_concurrent_clients_lose_and_duplicate_nothing(
     assert statuses.count(201) == len(unique)
     stored = counts(database_url)
     assert stored["ids"] == unique
-    for table in ("windows", "window_samples", "diagnoses", "window_spectra", "complete"):
+    for table in ("windows", "diagnoses", "complete"):
         assert stored[table] == len(unique), table
 
 

@@ -79,13 +79,13 @@ def test_outer_race_recording_raises_an_outer_alarm(
 
     upgrade_database(database_url)
     keys = {role: create_key(database_url, role) for role in ("ingest", "read", "admin")}
-    server = BackendProcess(database_url, tmp_path).start()
+    server = BackendProcess(database_url, tmp_path, workers=1).start()
+    clients = {
+        role: httpx.Client(base_url=server.url, headers={"X-API-Key": key}, timeout=30)
+        for role, key in keys.items()
+    }
+    admin, ingest, read = clients["admin"], clients["ingest"], clients["read"]
     try:
-        admin = httpx.Client(base_url=server.url, headers={"X-API-Key": keys["admin"]})
-        ingest = httpx.Client(
-            base_url=server.url, headers={"X-API-Key": keys["ingest"]}, timeout=30
-        )
-        read = httpx.Client(base_url=server.url, headers={"X-API-Key": keys["read"]})
         assert admin.post("/api/v1/trains", json=train_body()).status_code == 201
         installed = admin.put(
             f"/api/v1/axleboxes/{FAULTY}/bearing",
@@ -141,4 +141,6 @@ def test_outer_race_recording_raises_an_outer_alarm(
         assert detail["diagnosis"]["fault"] == "outer"
         assert {m["name"] for m in detail["markers"]} >= {"BPFO", "BPFI", "FTF", "BSF"}
     finally:
+        for client in clients.values():
+            client.close()
         server.stop()

@@ -13,7 +13,7 @@ from fastapi.testclient import TestClient
 from sqlalchemy import func, select
 
 from backend.db import transaction
-from backend.models import DiagnosisRecord, Window, WindowSamples, WindowSpectra
+from backend.models import DiagnosisRecord, Window
 from backend.services.assets import current_bearing
 from backend.services.ingestion import (
     STANDARD_GRAVITY_M_S2,
@@ -30,10 +30,13 @@ WINDOWS = "/api/v1/windows"
 
 
 def row_counts(app: FastAPI) -> dict[str, int]:
+    """Windows, windows still holding raw samples, and diagnoses."""
     with app.state.sessions() as session:
+        count = select(func.count()).select_from
         return {
-            model.__tablename__: session.scalar(select(func.count()).select_from(model))
-            for model in (Window, WindowSamples, DiagnosisRecord, WindowSpectra)
+            "windows": session.scalar(count(Window)),
+            "raw": session.scalar(count(Window).where(Window.samples.is_not(None))),
+            "diagnoses": session.scalar(count(DiagnosisRecord)),
         }
 
 
@@ -68,12 +71,7 @@ def test_json_window_is_diagnosed_and_stored_once(
     result = first.json()
     assert result["window_id"] == body["window_id"]
     assert result["status"] == "ok" and result["fault"] == "none" and result["health"] == "ok"
-    assert row_counts(app) == {
-        "windows": 1,
-        "window_samples": 1,
-        "diagnoses": 1,
-        "window_spectra": 1,
-    }
+    assert row_counts(app) == {"windows": 1, "raw": 1, "diagnoses": 1}
     again = client.post(WINDOWS, json=body, headers=headers(keys["ingest"]))
     assert again.status_code == 200
     assert again.json() == result
@@ -193,7 +191,8 @@ def test_bad_json_windows_are_rejected_naming_the_field_and_store_nothing(
 def test_malformed_json_and_wrong_body_shapes_are_422(
     app: FastAPI, client: TestClient, keys: dict[str, str], train: dict
 ) -> None:
-    for text in ("{not json", "[1, 2, 3]", '"text"', '{"samples": [[1, 2]]}'):
+    shapes = ('{"samples": [[1, 2]]}', '{"samples": [[1], [2, 3]]}', '{"samples": [1e999999]}')
+    for text in ("{not json", "[1, 2, 3]", '"text"', '{"samples": [true]}', *shapes):
         response = client.post(
             WINDOWS,
             content=text,
@@ -310,17 +309,12 @@ def test_store_and_diagnose_steps_run_apart_and_the_second_is_idempotent(
     with transaction(app.state.sessions) as session:
         bearing = current_bearing(session, body["axlebox_id"])
         store_window(session, data, bearing.id, shaft_hz=30.0)
-    assert row_counts(app) == {
-        "windows": 1,
-        "window_samples": 1,
-        "diagnoses": 0,
-        "window_spectra": 0,
-    }
+    assert row_counts(app) == {"windows": 1, "raw": 1, "diagnoses": 0}
     policy = app.state.health_policy
     first = diagnose_stored_window(app.state.sessions, body["window_id"], policy)
     second = diagnose_stored_window(app.state.sessions, body["window_id"], policy)
     assert first.window_id == second.window_id and first.status == "ok"
-    assert row_counts(app)["diagnoses"] == 1 and row_counts(app)["window_spectra"] == 1
+    assert row_counts(app)["diagnoses"] == 1
     summary = client.get("/api/v1/fleet/summary", headers=headers(keys["read"])).json()
     item = next(i for i in summary["items"] if i["axlebox_id"] == body["axlebox_id"])
     assert item["last_window_at"] == body["recorded_at"].replace("+00:00", "Z")

@@ -110,7 +110,7 @@ def test_window_detail_has_spectra_and_markers_for_its_speed(
 ) -> None:
     detail = client.get(f"/api/v1/windows/{history[6]}", headers=headers(keys["read"])).json()
     assert detail["diagnosis"]["status"] == "alarm" and detail["diagnosis"]["fault"] == "outer"
-    assert detail["duration_s"] == 1.0 and detail["raw_available"]
+    assert detail["duration_s"] == 0.5 and detail["raw_available"]
     for name in ("spectrum", "envelope_spectrum"):
         spectrum = detail[name]
         assert 16 <= len(spectrum["frequency_hz"]) == len(spectrum["amplitude"]) <= 4096

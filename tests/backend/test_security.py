@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import re
+import time
 
 import pytest
 from fastapi import FastAPI
@@ -11,7 +12,7 @@ from sqlalchemy import select
 
 from backend.db import transaction
 from backend.models import ApiKey
-from backend.security import create_api_key, revoke_api_key
+from backend.security import KeyCache, create_api_key, revoke_api_key
 from tests.backend.conftest import headers, train_body, window_json
 from tests.backend.signals import healthy
 
@@ -83,6 +84,8 @@ def test_roles(
 
 
 def test_keys_are_stored_hashed_and_can_be_revoked(app: FastAPI, client: TestClient) -> None:
+    ttl_s = 0.3
+    app.state.key_cache = KeyCache(ttl_s)
     with transaction(app.state.sessions) as session:
         row, key = create_api_key(session, "read", "dashboard")
         key_id = row.id
@@ -96,7 +99,11 @@ def test_keys_are_stored_hashed_and_can_be_revoked(app: FastAPI, client: TestCli
     with transaction(app.state.sessions) as session:
         assert revoke_api_key(session, key_id)
         assert not revoke_api_key(session, key_id)
+    revoked_at = time.monotonic()
+    still_cached = client.get("/api/v1/fleets", headers=headers(key)).status_code
+    time.sleep(max(0.0, revoked_at + ttl_s + 0.05 - time.monotonic()))
     assert client.get("/api/v1/fleets", headers=headers(key)).status_code == 401
+    assert still_cached == 200 or time.monotonic() - revoked_at > ttl_s
 
 
 def test_unknown_role_is_refused(app: FastAPI) -> None:

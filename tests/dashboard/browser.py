@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import shutil
 import tempfile
-import threading
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from typing import Any
@@ -17,14 +16,15 @@ from selenium import webdriver
 from selenium.webdriver.chrome.service import Service
 from selenium.webdriver.remote.webdriver import WebDriver
 from selenium.webdriver.support.ui import WebDriverWait
-from waitress.server import create_server
-from waitress.wasyncore import close_all
 
-from dashboard.app import create_app
+from dashboard.app import start
 
 CHROMIUM = "/usr/bin/chromium"
 CHROMEDRIVER = "/usr/bin/chromedriver"
 WINDOW_SIZE = (1400, 1000)
+
+FLEET_CELLS_CSS = "#fleet-grid [data-axlebox][data-state]"
+"""The axlebox cells of the fleet page's vehicle layout."""
 
 # Every plotly graph inside the element with this id has drawn its data.
 GRAPHS_DRAWN_JS = """
@@ -69,18 +69,12 @@ def chromium() -> Iterator[WebDriver]:
 
 @contextmanager
 def serve_dashboard(backend_url: str, api_key: str, admin_key: str = "") -> Iterator[str]:
-    """Serve a dashboard with waitress on a free loopback port; yields its base URL."""
-    app = create_app(backend_url, api_key, admin_key=admin_key)
-    socket_map: dict[int, Any] = {}
-    server = create_server(app.server, map=socket_map, host="127.0.0.1", port=0, threads=8)
-    thread = threading.Thread(target=server.run, daemon=True)
-    thread.start()
+    """A dashboard on a free loopback port (``dashboard.app.start``); yields its base URL."""
+    running = start(backend_url, api_key, admin_key=admin_key)
     try:
-        yield f"http://127.0.0.1:{server.effective_port}"
+        yield running.url
     finally:
-        server.task_dispatcher.shutdown(cancel_pending=True, timeout=5)
-        close_all(socket_map, ignore_all=True)  # listener, open connections: run() returns
-        thread.join(timeout=5)
+        running.stop()
 
 
 def wait_for(driver: WebDriver, condition: Callable[[WebDriver], Any], timeout_s: float = 15.0):

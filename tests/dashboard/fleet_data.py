@@ -22,6 +22,7 @@ TRAIN = "T01"
 CARS = 2
 DEFECTIVE = "T01-C1-B1-A1-L"
 HEALTHY = "T01-C1-B1-A1-R"
+SILENT = "T01-C2-B2-A2-R"
 MFPT_ORDERS = {"bpfo": 3.245, "bpfi": 4.755, "ftf": 0.406, "bsf": 2.5564}
 MFPT_SHAFT_HZ = 25.0
 MFPT_BPFO_HZ = MFPT_ORDERS["bpfo"] * MFPT_SHAFT_HZ
@@ -88,21 +89,34 @@ def register_train(http: httpx.Client, train_id: str = TRAIN, cars: int = CARS) 
     response.raise_for_status()
 
 
+def axlebox_ids(train_id: str = TRAIN, cars: int = CARS) -> list[str]:
+    """The axlebox ids that registering the train creates (docs/api.md)."""
+    return [
+        f"{train_id}-C{car}-B{bogie}-A{axle}-{side}"
+        for car in range(1, cars + 1)
+        for bogie in (1, 2)
+        for axle in (1, 2)
+        for side in ("L", "R")
+    ]
+
+
 def populate(
     http: httpx.Client, recording: Recording, n_healthy: int = 4, n_defect: int = 4
 ) -> None:
-    """Healthy noise on both axleboxes, then outer-race windows on the defective one.
+    """Noise on every axlebox but SILENT, then outer-race windows on the defective one.
 
-    Windows are 0.5 s long, recorded one minute apart ending now; the defect windows are
-    successive slices of the recording, so each has its own samples.
+    DEFECTIVE and HEALTHY get ``n_healthy + n_defect`` windows, the others two. Windows are
+    0.5 s long, recorded one minute apart ending now; the defect windows are successive
+    slices of the recording, so each has its own samples.
     """
     rng = np.random.default_rng(8)
     rate = recording.sample_rate_hz
     n = int(0.5 * rate)
     start = datetime.now(UTC) - timedelta(minutes=n_healthy + n_defect + 1)
+    others = [a for a in axlebox_ids() if a not in (DEFECTIVE, HEALTHY, SILENT)]
     for i in range(n_healthy):
         at = start + timedelta(minutes=i)
-        for axlebox_id in (DEFECTIVE, HEALTHY):
+        for axlebox_id in (DEFECTIVE, HEALTHY, *(others if i < 2 else ())):
             post_window(http, axlebox_id, at, rate, rng.normal(scale=2.0, size=n))
     for j in range(n_defect):
         at = start + timedelta(minutes=n_healthy + j)

@@ -12,7 +12,13 @@ from selenium.webdriver.common.by import By
 from selenium.webdriver.remote.webdriver import WebDriver
 
 from tests.dashboard import fleet_data
-from tests.dashboard.browser import graphs_drawn, plotly_data, serve_dashboard, wait_for
+from tests.dashboard.browser import (
+    FLEET_CELLS_CSS,
+    graphs_drawn,
+    plotly_data,
+    serve_dashboard,
+    wait_for,
+)
 from tests.dashboard.conftest import Backend, free_port
 
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("dashboard")]
@@ -21,7 +27,7 @@ N_AXLEBOXES = 8 * fleet_data.CARS
 
 
 def cell_states(driver: WebDriver) -> dict[str, str]:
-    cells = driver.find_elements(By.CSS_SELECTOR, "#fleet-grid [data-axlebox][data-state]")
+    cells = driver.find_elements(By.CSS_SELECTOR, FLEET_CELLS_CSS)
     return {c.get_attribute("data-axlebox"): c.get_attribute("data-state") for c in cells}
 
 
@@ -35,18 +41,15 @@ def test_fleet_page_shows_every_axlebox_with_its_state_worst_first(
     browser.get(f"{dashboard_url}/?train={fleet_data.TRAIN}")
     wait_for(browser, lambda d: len(cell_states(d)) == N_AXLEBOXES)
     states = cell_states(browser)
-    assert states[fleet_data.DEFECTIVE] == "alarm"
-    assert states[fleet_data.HEALTHY] == "ok"
-    others = {
-        k: v for k, v in states.items() if k not in (fleet_data.DEFECTIVE, fleet_data.HEALTHY)
-    }
-    assert set(others.values()) == {"no data"}
+    assert states.pop(fleet_data.DEFECTIVE) == "alarm"
+    assert states.pop(fleet_data.SILENT) == "no data"
+    assert set(states.values()) == {"ok"}
     badges = browser.find_element(By.ID, "fleet-count-badges")
     assert badges.get_attribute("data-alarm") == "1"
     assert badges.get_attribute("data-ok") == str(N_AXLEBOXES - 1)
     rows = browser.find_elements(By.CSS_SELECTOR, "#fleet-worst tbody tr")
     assert rows[0].get_attribute("data-axlebox") == fleet_data.DEFECTIVE
-    assert rows[1].get_attribute("data-axlebox") == fleet_data.HEALTHY
+    assert rows[-1].get_attribute("data-axlebox") == fleet_data.SILENT
     screenshot("fleet")
 
 

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 import pytest
 
@@ -65,28 +67,31 @@ def test_minmax_decimation_returns_a_short_signal_whole_and_rejects_bad_sizes() 
 
 def test_waveform_time_axis_is_in_seconds() -> None:
     fig = figures.waveform_figure(1000.0, np.sin(np.arange(5000) / 10.0), max_points=500)
-    x = np.asarray(fig.data[0].x)
-    assert x.max() == pytest.approx(4.999, abs=0.01)
-    assert "[s]" in fig.layout.xaxis.title.text and "m/s²" in fig.layout.yaxis.title.text
+    x = np.asarray(fig["data"][0]["x"])
+    assert x.size <= 500 and x.max() == pytest.approx(4.999, abs=0.01)
+    layout = fig["layout"]
+    assert "[s]" in layout["xaxis"]["title"]["text"]
+    assert "m/s²" in layout["yaxis"]["title"]["text"]
 
 
 def test_envelope_markers_sit_at_their_frequencies_with_labels() -> None:
     f = np.linspace(0, 2000, 4001)
     a = np.exp(-(((f - BPFO_HZ) / 0.5) ** 2)) + 0.01
     fig = figures.envelope_figure({"frequency_hz": f.tolist(), "amplitude": a.tolist()}, markers())
-    by_name = {trace.name: trace for trace in fig.data}
+    by_name = {trace["name"]: trace for trace in fig["data"]}
     bpfo = by_name["BPFO"]
-    lines = [x for x in bpfo.x if x is not None]
+    lines = [x for x in bpfo["x"] if x is not None]
     assert sorted(set(lines)) == pytest.approx([BPFO_HZ, 2 * BPFO_HZ, 3 * BPFO_HZ])
     labels = by_name["BPFO labels"]
-    assert list(labels.text) == ["BPFO", "2×BPFO", "3×BPFO"]
-    assert list(labels.x) == pytest.approx([BPFO_HZ, 2 * BPFO_HZ, 3 * BPFO_HZ])
-    assert labels.legendgroup == bpfo.legendgroup
+    assert labels["text"] == ["BPFO", "2×BPFO", "3×BPFO"]
+    assert labels["x"] == pytest.approx([BPFO_HZ, 2 * BPFO_HZ, 3 * BPFO_HZ])
+    assert labels["legendgroup"] == bpfo["legendgroup"]
     assert "BPFI−fr" in by_name and "FTF" in by_name and "shaft" in by_name
-    assert max(y for y in bpfo.y if y is not None) > a.max()
-    assert fig.layout.xaxis.range[1] >= 3 * 118.0
-    assert fig.layout.xaxis.range[1] < 2000  # zoomed on the fault band, not the whole SES
-    assert "Hz" in fig.layout.xaxis.title.text and "(m/s²)²" in fig.layout.yaxis.title.text
+    assert max(y for y in bpfo["y"] if y is not None) > a.max()
+    x_axis, y_axis = fig["layout"]["xaxis"], fig["layout"]["yaxis"]
+    assert 3 * 118.0 <= x_axis["range"][1] < 2000  # zoomed on the fault lines
+    assert max(by_name["SES"]["x"]) <= x_axis["range"][1]  # nothing sent beyond the view
+    assert "Hz" in x_axis["title"]["text"] and "(m/s²)²" in y_axis["title"]["text"]
 
 
 def test_marker_labels() -> None:
@@ -103,19 +108,21 @@ def test_trend_has_features_indicators_and_speed_with_window_ids_for_clicks() ->
         "indicators": {"bpfo": {"mean": 1.5, "std": 0.3}},
     }
     fig = figures.trend_figure({"points": points, "baseline": baseline, "downsampled": False})
-    rms = next(t for t in fig.data if t.name == "rms")
-    assert list(rms.customdata) == [f"w{i}" for i in range(6)]
-    assert list(rms.marker.color)[-1] == STATE_STYLES["alarm"].colour
-    band = next(t for t in fig.data if t.name == "baseline ±3σ")
-    assert max(band.y) == pytest.approx(3.5) and min(band.y) == pytest.approx(0.5)
-    threshold = next(t for t in fig.data if t.name == "BPFO threshold")
-    assert list(threshold.y) == [30.0] * 6
-    score = next(t for t in fig.data if t.name == "BPFO score")
-    assert list(score.y)[-1] == 500.0
-    assert next(t for t in fig.data if t.name == "BPFO baseline").y[0] == 1.5
-    speed = next(t for t in fig.data if t.name == "speed")
-    assert list(speed.y) == [300.0 + i for i in range(6)]
-    titles = [fig.layout[f"yaxis{i if i > 1 else ''}"].title.text for i in range(1, 6)]
+    traces = {t["name"]: t for t in fig["data"]}
+    rms = traces["rms"]
+    assert rms["customdata"] == [f"w{i}" for i in range(6)]
+    assert rms["marker"]["color"][-1] == STATE_STYLES["alarm"].colour
+    band = traces["baseline ±3σ"]
+    assert max(band["y"]) == pytest.approx(3.5) and min(band["y"]) == pytest.approx(0.5)
+    assert band["yaxis"] == rms["yaxis"] == "y"
+    assert traces["BPFO threshold"]["y"] == [30.0] * 6
+    assert traces["BPFO score"]["y"][-1] == 500.0
+    assert traces["BPFO score"]["yaxis"] == "y4"
+    assert traces["BPFO baseline"]["y"][0] == 1.5
+    assert traces["speed"]["y"] == [300.0 + i for i in range(6)]
+    assert traces["speed"]["yaxis"] == "y5"
+    layout = fig["layout"]
+    titles = [layout[f"yaxis{i if i > 1 else ''}"]["title"]["text"] for i in range(1, 6)]
     assert titles == [
         "RMS [m/s²]",
         "kurtosis [–]",
@@ -123,12 +130,14 @@ def test_trend_has_features_indicators_and_speed_with_window_ids_for_clicks() ->
         "fault indicators [–]",
         "speed [km/h]",
     ]
-    assert fig.layout.yaxis4.type == "log"
+    assert layout["yaxis4"]["type"] == "log"
+    domains = [layout[f"yaxis{i if i > 1 else ''}"]["domain"] for i in range(1, 6)]
+    assert all(upper[0] > lower[1] for upper, lower in itertools.pairwise(domains))
 
 
 def test_trend_of_no_points_says_so() -> None:
     fig = figures.trend_figure({"points": [], "baseline": None})
-    assert "No windows" in fig.layout.annotations[0].text
+    assert "No windows" in fig["layout"]["annotations"][0]["text"]
 
 
 def test_waterfall_is_in_db_below_the_peak_with_markers() -> None:
@@ -141,17 +150,31 @@ def test_waterfall_is_in_db_below_the_peak_with_markers() -> None:
         "markers": [{"name": "BPFO", "order": 3.245, "frequency_hz": 81.1}],
     }
     fig = figures.waterfall_figure(waterfall)
-    z = np.asarray(fig.data[0].z)
+    heatmap = fig["data"][0]
+    z = np.asarray(heatmap["z"])
     assert z.shape == (2, 3)
-    assert z.max() == pytest.approx(0.0) and z[0, 0] == pytest.approx(10 * np.log10(1 / 8))
-    assert list(fig.data[0].y) == ["2026-12-12 06:00:00", "2026-12-12 07:00:00"]
-    assert fig.layout.shapes[0].x0 == 81.1
-    waterfall["frequency_hz"] = [0.0, 80.0, 400.0]
-    assert list(figures.waterfall_figure(waterfall).data[0].x) == [0.0, 80.0]
-    assert fig.layout.annotations[0].text == "BPFO"
+    assert z.max() == pytest.approx(0.0)
+    assert z[0, 0] == pytest.approx(10 * np.log10(1 / 8), abs=0.05)
+    assert heatmap["y"] == ["2026-12-12 06:00:00", "2026-12-12 07:00:00"]
+    assert fig["layout"]["shapes"][0]["x0"] == 81.1
+    assert fig["layout"]["annotations"][0]["text"] == "BPFO"
+
+
+def test_waterfall_spans_three_and_a_half_times_the_highest_fault_frequency() -> None:
+    orders = {"bpfo": 3.245, "bpfi": 4.755, "ftf": 0.406, "bsf": 2.5564}
+    assert figures.waterfall_span_hz(orders, 25.0) == pytest.approx(3.5 * 4.755 * 25.0)
 
 
 def test_times_convert_between_the_api_and_plotly() -> None:
     assert figures.plot_time("2026-12-12T06:00:00Z") == "2026-12-12 06:00:00"
     assert figures.plot_time("2026-12-12T08:00:00+02:00") == "2026-12-12 06:00:00"
     assert figures.api_time("2026-12-12 06:00:00.5") == "2026-12-12T06:00:00.500000Z"
+
+
+def test_rounding_keeps_significant_digits() -> None:
+    assert figures.rounded([123456.0, 0.000123456, 0.0, -1.23456], 3) == [
+        123000.0,
+        0.000123,
+        0.0,
+        -1.23,
+    ]

@@ -77,3 +77,9 @@ def test_alarm_page_numbers_and_evidence() -> None:
         },
     }
     assert alarms.evidence_text(evidence) == "confidence 0.97; BPFO 123 > 30"
+
+
+def test_bearing_geometry_is_shown_with_units() -> None:
+    assert axlebox.geometry_row("element_diameter_m", 0.024) == ("element diameter", "24.0 mm")
+    assert axlebox.geometry_row("contact_angle_deg", 10.0) == ("contact angle", "10.0°")
+    assert axlebox.geometry_row("n_elements", 21) == ("number of elements", "21")

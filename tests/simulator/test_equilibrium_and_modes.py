@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 
 from simulator import Simulation
+from simulator.equilibrium import forces_n, weight_carrying_dofs
 from simulator.modes import ModalAnalysis, modal_analysis, zhai_amplification, zhai_stability_limit
 from simulator.parameters import GRAVITY_M_S2
+from simulator.run import IRREGULARITY_STEP_M
 from tests.simulator.helpers import fra, smooth
 
 
@@ -36,7 +38,20 @@ def test_static_wheel_loads_add_up_to_the_weight(smooth_sim: Simulation) -> None
 def test_equilibrium_holds_on_irregular_track() -> None:
     sim = Simulation(fra(5, 300.0))
     assert sim._wheel[:8].sum() == pytest.approx(weight_n(sim), rel=0.005)
-    assert np.max(np.abs(sim.a[: sim.assembled.index.n_vehicle])) < 1e-3
+    carrying = weight_carrying_dofs(sim.assembled)
+    forces, wheel = forces_n(
+        sim.assembled,
+        sim._scratch,
+        sim.x,
+        np.zeros_like(sim.x),
+        0.0,
+        0.0,
+        sim._irr,
+        sim._irr_x0,
+        IRREGULARITY_STEP_M,
+    )
+    assert np.max(np.abs(forces[carrying])) < 1e-5 * weight_n(sim)
+    assert np.std(wheel[:8]) > 10.0  # the irregularity does load the wheels unevenly
 
 
 def test_running_on_smooth_track_keeps_the_mean_load() -> None:
@@ -48,9 +63,9 @@ def test_running_on_smooth_track_keeps_the_mean_load() -> None:
 
 def test_body_modes_lie_in_the_expected_ranges(modes: ModalAnalysis) -> None:
     assert 0.7 <= modes.dominant("carbody") <= 1.5  # carbody bounce
-    assert 5.0 <= modes.dominant("frame") <= 11.0  # bogie bounce (5–10) and pitch (10.4)
-    frame_bounce = modes.dominant("frame", (0.0, 8.0))
-    assert 5.0 <= frame_bounce <= 10.0
+    assert 0.7 <= modes.dominant("carbody-pitch") <= 2.0
+    assert 5.0 <= modes.dominant("frame") <= 10.0  # bogie bounce
+    assert modes.dominant("frame-pitch") > modes.dominant("frame")
 
 
 def test_track_modes_lie_in_the_expected_ranges(modes: ModalAnalysis) -> None:

@@ -1,8 +1,8 @@
-"""Initial schema: assets, bearings, windows, diagnoses, spectra, health, alarms, keys.
+"""Initial schema: assets and bearings, windows, diagnoses, health, alarms, API keys.
 
 Revision ID: 0001
 Revises:
-Create Date: 2026-12-12 06:43:03.164821
+Create Date: 2026-12-12 07:20:11.128544
 """
 
 from __future__ import annotations
@@ -170,6 +170,7 @@ def upgrade() -> None:
         sa.Column("last_fault", sa.String(length=8), nullable=True),
         sa.Column("last_scores", sa.JSON(), nullable=True),
         sa.Column("last_features", sa.JSON(), nullable=True),
+        sa.Column("recent", sa.JSON(), nullable=False),
         sa.ForeignKeyConstraint(
             ["axlebox_id"],
             ["axleboxes.id"],
@@ -188,6 +189,8 @@ def upgrade() -> None:
         sa.Column("serial_number", sa.String(length=100), nullable=True),
         sa.Column("installed_at", sa.DateTime(timezone=True), nullable=False),
         sa.Column("removed_at", sa.DateTime(timezone=True), nullable=True),
+        sa.Column("baseline_n", sa.Integer(), nullable=False),
+        sa.Column("baseline_statistics", sa.JSON(), nullable=False),
         sa.ForeignKeyConstraint(
             ["axlebox_id"],
             ["axleboxes.id"],
@@ -209,19 +212,6 @@ def upgrade() -> None:
         )
 
     op.create_table(
-        "baselines",
-        sa.Column("bearing_id", sa.Integer(), nullable=False),
-        sa.Column("n_windows", sa.Integer(), nullable=False),
-        sa.Column("statistics", sa.JSON(), nullable=False),
-        sa.ForeignKeyConstraint(
-            ["bearing_id"],
-            ["bearing_installations.id"],
-            name=op.f("fk_baselines_bearing_id_bearing_installations"),
-            ondelete="CASCADE",
-        ),
-        sa.PrimaryKeyConstraint("bearing_id", name=op.f("pk_baselines")),
-    )
-    op.create_table(
         "windows",
         sa.Column("id", sa.String(length=36), nullable=False),
         sa.Column("axlebox_id", sa.String(length=64), nullable=False),
@@ -234,6 +224,7 @@ def upgrade() -> None:
         sa.Column("shaft_hz", sa.Float(), nullable=False),
         sa.Column("unit_received", sa.String(length=8), nullable=False),
         sa.Column("samples_sha256", sa.String(length=64), nullable=False),
+        sa.Column("samples", sa.LargeBinary(), nullable=True),
         sa.ForeignKeyConstraint(
             ["axlebox_id"],
             ["axleboxes.id"],
@@ -266,6 +257,10 @@ def upgrade() -> None:
         sa.Column("features", sa.JSON(), nullable=False),
         sa.Column("fault_frequencies_hz", sa.JSON(), nullable=False),
         sa.Column("created_at", sa.DateTime(timezone=True), nullable=False),
+        sa.Column("spectrum_hz", sa.LargeBinary(), nullable=False),
+        sa.Column("spectrum_amplitude", sa.LargeBinary(), nullable=False),
+        sa.Column("envelope_hz", sa.LargeBinary(), nullable=False),
+        sa.Column("envelope_amplitude", sa.LargeBinary(), nullable=False),
         sa.ForeignKeyConstraint(
             ["window_id"],
             ["windows.id"],
@@ -274,46 +269,16 @@ def upgrade() -> None:
         ),
         sa.PrimaryKeyConstraint("window_id", name=op.f("pk_diagnoses")),
     )
-    op.create_table(
-        "window_samples",
-        sa.Column("window_id", sa.String(length=36), nullable=False),
-        sa.Column("data", sa.LargeBinary(), nullable=False),
-        sa.ForeignKeyConstraint(
-            ["window_id"],
-            ["windows.id"],
-            name=op.f("fk_window_samples_window_id_windows"),
-            ondelete="CASCADE",
-        ),
-        sa.PrimaryKeyConstraint("window_id", name=op.f("pk_window_samples")),
-    )
-    op.create_table(
-        "window_spectra",
-        sa.Column("window_id", sa.String(length=36), nullable=False),
-        sa.Column("spectrum_hz", sa.LargeBinary(), nullable=False),
-        sa.Column("spectrum_amplitude", sa.LargeBinary(), nullable=False),
-        sa.Column("envelope_hz", sa.LargeBinary(), nullable=False),
-        sa.Column("envelope_amplitude", sa.LargeBinary(), nullable=False),
-        sa.ForeignKeyConstraint(
-            ["window_id"],
-            ["windows.id"],
-            name=op.f("fk_window_spectra_window_id_windows"),
-            ondelete="CASCADE",
-        ),
-        sa.PrimaryKeyConstraint("window_id", name=op.f("pk_window_spectra")),
-    )
 
 
 def downgrade() -> None:
 
-    op.drop_table("window_spectra")
-    op.drop_table("window_samples")
     op.drop_table("diagnoses")
     with op.batch_alter_table("windows", schema=None) as batch_op:
         batch_op.drop_index(batch_op.f("ix_windows_bearing_id"))
         batch_op.drop_index("ix_windows_axlebox_time")
 
     op.drop_table("windows")
-    op.drop_table("baselines")
     with op.batch_alter_table("bearing_installations", schema=None) as batch_op:
         batch_op.drop_index(
             "uq_bearing_installations_current",

@@ -17,7 +17,6 @@ from backend.detection import (
     get_bearing,
     shaft_rate_hz,
 )
-from backend.detection.envelope import whiten
 from backend.detection.kurtogram import fast_kurtogram
 from tests.backend.detection.signals import defect_signal
 
@@ -46,10 +45,10 @@ def test_defect_is_found_at_its_frequency_at_minus_5_db(fault: str) -> None:
 
 @pytest.mark.parametrize("fault", ["outer", "inner"])
 def test_stated_sensitivity_minus_10_db_snr(fault: str) -> None:
-    """At -10 dB (impulse power / noise power) at least 8 of 10 windows raise the right alarm,
+    """At -10 dB (impulse power / noise power) at least 9 of 10 windows raise the right alarm,
     and none names the wrong race."""
     found = [diagnose(window(fault, -10.0, seed), FS, SHAFT_HZ, BEARING) for seed in range(10)]
-    assert sum(d.fault == fault and d.status == "alarm" for d in found) >= 8
+    assert sum(d.fault == fault and d.status == "alarm" for d in found) >= 9
     assert all(d.fault in (fault, "none") for d in found)
 
 
@@ -71,12 +70,32 @@ def test_kurtogram_picks_the_excited_resonance() -> None:
     assert kurtogram.best_kurtosis > 1.0
 
 
-def test_prewhitening_removes_a_gear_mesh_tone() -> None:
-    rng = np.random.default_rng(3)
-    t = np.arange(25_600) / FS
-    x = 50 * np.sin(2 * np.pi * 1000 * t) + rng.standard_normal(t.size)
-    w = np.abs(whiten(np.fft.rfft(x)))
-    assert np.allclose(w[1:], 1.0)
+def test_prewhitening_stops_a_tone_comb_at_bpfo_from_raising_an_alarm() -> None:
+    """Three strong tones BPFO apart (gear-mesh sidebands, say) beat at BPFO in the raw
+    envelope; pre-whitening removes the tones and with them the false outer-race alarm."""
+    t = np.arange(int(FS)) / FS
+    bpfo = FREQS["bpfo"]
+    tones = sum(5 * np.sin(2 * np.pi * (3100.3 + k * bpfo) * t + k) for k in range(3))
+    for seed in range(3):
+        x = np.random.default_rng(seed).standard_normal(t.size) + tones
+        assert diagnose(x, FS, SHAFT_HZ, BEARING).status == "ok"
+        raw = diagnose(x, FS, SHAFT_HZ, BEARING, DetectionConfig(prewhiten=False))
+        assert (raw.status, raw.fault) == ("alarm", "outer")
+
+
+def test_defect_is_found_under_a_strong_modulated_gear_mesh() -> None:
+    """Seven mesh harmonics, each 10 x the impulse RMS and modulated at the shaft rate, over
+    the resonance: whitening (with tapered window ends against tone leakage) still finds
+    the outer race."""
+    t = np.arange(int(FS)) / FS
+    for seed in range(3):
+        x = defect_signal(FS, 1.0, FREQS["bpfo"], SHAFT_HZ, -5.0, mesh_to_impulse=0, seed=seed)
+        am = 1 + 0.5 * np.cos(2 * np.pi * SHAFT_HZ * t)
+        mesh = sum(
+            10 * np.std(x) * am * np.sin(2 * np.pi * k * 29 * SHAFT_HZ * t + k) for k in range(1, 8)
+        )
+        d = diagnose(x + mesh, FS, SHAFT_HZ, BEARING)
+        assert (d.status, d.fault) == ("alarm", "outer") and d.indicators["bpfo"].margin > 3
 
 
 def test_result_shape_and_json_safety() -> None:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from pathlib import Path
 
@@ -71,7 +72,7 @@ def test_chinese_spectrum_is_continuous_at_its_break_points() -> None:
 def test_fra_vertical_levels_order_with_the_class() -> None:
     omega = np.array([0.5])
     levels = [fra_psd_m2_per_rad_m(omega, "vertical", c)[0] for c in range(1, 7)]
-    assert all(a > b for a, b in zip(levels, levels[1:], strict=False))
+    assert all(a > b for a, b in itertools.pairwise(levels))
     with pytest.raises(ValueError, match="1–6"):
         fra_psd_m2_per_rad_m(omega, "vertical", 7)
 

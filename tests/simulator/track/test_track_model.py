@@ -9,8 +9,12 @@ import pytest
 
 from simulator.forces import _track_forces, make_scratch
 from simulator.model import assemble
-from simulator.parameters import SlabParameters, TrackParameters, VehicleParameters
-from simulator.parameters import ContactParameters
+from simulator.parameters import (
+    ContactParameters,
+    SlabParameters,
+    TrackParameters,
+    VehicleParameters,
+)
 from simulator.track.rail_modes import harmonics_for, mode_shapes, rail_modes, shapes_at
 from simulator.track.slab import slab_modes, slab_shapes_at
 from simulator.vehicle import axlebox_connection
@@ -21,11 +25,14 @@ def test_ring_modes_are_periodic_and_reach_2_khz() -> None:
     n_h = harmonics_for(track)
     s = np.array([0.1, 7.3, 29.9])
     np.testing.assert_allclose(
-        mode_shapes(n_h, track.period_m, s), mode_shapes(n_h, track.period_m, s + track.period_m),
+        mode_shapes(n_h, track.period_m, s),
+        mode_shapes(n_h, track.period_m, s + track.period_m),
         atol=1e-9,
     )
     modes = rail_modes(track)
-    top_hz = math.sqrt(modes.stiffness_vertical_n_m[-1] / modes.mass_vertical_kg[-1]) / (2 * math.pi)
+    top_hz = math.sqrt(modes.stiffness_vertical_n_m[-1] / modes.mass_vertical_kg[-1]) / (
+        2 * math.pi
+    )
     assert top_hz >= 2000.0
 
 
@@ -45,9 +52,11 @@ def test_slab_has_three_rigid_modes_and_beam_like_bending() -> None:
     # first longitudinal bending ≈ free–free beam: (4.730/L)²·√(EI/ρA)
     inertia = slab.width_m * slab.thickness_m**3 / 12
     area = slab.width_m * slab.thickness_m
-    beam_hz = (4.730 / slab.length_m) ** 2 * math.sqrt(
-        slab.young_modulus_pa * inertia / (slab.density_kg_m3 * area)
-    ) / (2 * math.pi)
+    beam_hz = (
+        (4.730 / slab.length_m) ** 2
+        * math.sqrt(slab.young_modulus_pa * inertia / (slab.density_kg_m3 * area))
+        / (2 * math.pi)
+    )
     elastic = modes.frequencies_hz[modes.frequencies_hz > 1e-3]
     assert np.min(np.abs(elastic - beam_hz)) / beam_hz < 0.1
     # mass normalised: Σ over a fine grid of ρh·φ² dA = 1

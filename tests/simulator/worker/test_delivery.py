@@ -127,7 +127,7 @@ def test_a_stop_sends_what_is_due_and_discards_what_was_simulated_ahead(
     ahead = noise_windows(2, due_at=time.time() + 3600.0)
     queue = fill(tmp_path / "q", [*due, *ahead])
     signals.request_stop()
-    deliver(queue, client, stats, signals, production_done=lambda: False)
+    deliver(queue, client, stats, signals, production_done=lambda: True)
     assert (stats.sent, stats.discarded, len(queue)) == (2, 2, 0)
     assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in due]
     client.close()

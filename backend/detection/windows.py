@@ -1,0 +1,76 @@
+"""A long recording as a sequence of windows, each diagnosed, and the verdict over them."""
+
+from __future__ import annotations
+
+from collections import Counter
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from backend.detection.config import DetectionConfig
+from backend.detection.diagnosis import Diagnosis, diagnose
+from backend.detection.errors import DetectionError
+from backend.detection.kinematics import BearingGeometry, FaultOrders
+
+DEFAULT_WINDOW_S = 1.0
+
+
+@dataclass
+class RecordingDiagnosis:
+    """Every window's diagnosis (with its start time, s) and the verdict over them.
+
+    The verdict is the fault named by most ``alarm`` windows, ``none`` if no window alarms.
+    """
+
+    window_s: float
+    starts_s: list[float]
+    windows: list[Diagnosis]
+
+    @property
+    def verdict(self) -> Literal["none", "outer", "inner"]:
+        """Fault of most alarm windows, or ``none``."""
+        alarms = Counter(d.fault for d in self.windows if d.status == "alarm")
+        return alarms.most_common(1)[0][0] if alarms else "none"
+
+    def summary(self) -> dict[str, Any]:
+        """Counts per status and per alarmed fault, and the verdict (JSON-safe)."""
+        status = Counter(d.status for d in self.windows)
+        alarms = Counter(d.fault for d in self.windows if d.status == "alarm")
+        return {
+            "windows": len(self.windows),
+            "window_s": self.window_s,
+            "status": {k: status.get(k, 0) for k in ("ok", "warning", "alarm")},
+            "alarms_by_fault": {k: alarms.get(k, 0) for k in ("outer", "inner")},
+            "verdict": self.verdict,
+        }
+
+
+def diagnose_recording(
+    x: np.ndarray,
+    fs: float,
+    shaft_hz: float,
+    bearing: BearingGeometry | FaultOrders,
+    config: DetectionConfig | None = None,
+    window_s: float | None = DEFAULT_WINDOW_S,
+    progress: Callable[[int, int], None] | None = None,
+) -> RecordingDiagnosis:
+    """Cut ``x`` into consecutive windows of ``window_s`` seconds (None, or longer than the
+    record: one window of everything) and diagnose each; ``progress(done, total)`` is called
+    after each window. A trailing part shorter than a window is left out."""
+    x = np.asarray(x, dtype=float).ravel()
+    if window_s is not None and not window_s > 0:
+        raise DetectionError(f"the window length must be positive, got {window_s!r} s")
+    if not (fs > 0):
+        raise DetectionError(f"sample rate fs must be a positive finite number of Hz, got {fs!r}")
+    size = x.size if window_s is None else min(x.size, round(window_s * fs))
+    starts = range(0, max(x.size - size, 0) + 1, max(size, 1))
+    windows = []
+    for k, start in enumerate(starts):
+        windows.append(diagnose(x[start : start + size], fs, shaft_hz, bearing, config))
+        if progress is not None:
+            progress(k + 1, len(starts))
+    return RecordingDiagnosis(
+        window_s=size / fs, starts_s=[s / fs for s in starts], windows=windows
+    )

@@ -1,0 +1,295 @@
+"""Ingestion load on loopback: windows/s and latency of ``POST /api/v1/windows`` next to the
+time ``diagnose`` alone takes per window, measured in the same run.
+
+For each database (SQLite, PostgreSQL) and encoding (binary, JSON), ``axlewatch serve`` runs
+in a subprocess and concurrent clients send 1 s windows at 25.6 kHz (bounded by count and
+time). Besides throughput and p50/p99 latency, the CPU time of the server processes per
+window is read from /proc, so the HTTP + database overhead per window is
+``server CPU per window - diagnose alone`` (PostgreSQL's own processes are not counted).
+
+Run: ``.venv/bin/python bench/bench_ingest.py [--windows 300] [--clients 8] [--workers 2]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import statistics
+import sys
+import tempfile
+import threading
+import time
+import uuid
+from datetime import UTC, datetime, timedelta
+from pathlib import Path
+from urllib.parse import quote
+
+import httpx
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from backend.detection import FaultOrders, diagnose, get_bearing, shaft_rate_hz
+from backend.migrate import upgrade_database
+from backend.security import create_key
+from tests.backend.server import BackendProcess
+
+FS_HZ = 25_600.0
+SPEED_KMH = 250.0
+WHEEL_RADIUS_M = 0.46
+N_CARS = 4
+POSTGRES_URL = os.environ.get(
+    "AXLEWATCH_TEST_POSTGRES_URL", "postgresql://postgres@127.0.0.1:5432/test"
+)
+T0 = datetime(2026, 12, 1, tzinfo=UTC)
+CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+
+
+def signals(n: int) -> list[np.ndarray]:
+    """``n`` healthy 1 s windows (Gaussian, 1 m/s² RMS), float32."""
+    rng = np.random.default_rng(0)
+    return [rng.normal(0.0, 1.0, int(FS_HZ)).astype("<f4") for _ in range(n)]
+
+
+def diagnose_ms(windows: list[np.ndarray]) -> float:
+    """Median time of ``diagnose`` alone per window, ms (single thread, this process)."""
+    orders = get_bearing("axlebox-trb-130x240").orders()
+    fault_orders = FaultOrders(orders.bpfo, orders.bpfi, orders.ftf, orders.bsf)
+    shaft = shaft_rate_hz(SPEED_KMH, WHEEL_RADIUS_M)
+    times = []
+    for x in windows:
+        t = time.perf_counter()
+        diagnose(x.astype(float), FS_HZ, shaft, fault_orders)
+        times.append(time.perf_counter() - t)
+    return statistics.median(times) * 1e3
+
+
+def cpu_s(pgid: int) -> tuple[float, float]:
+    """User + system CPU seconds of the processes in group ``pgid`` and of all ``postgres``
+    processes (the latter includes any other PostgreSQL activity on the machine)."""
+    group = postgres = 0
+    for entry in os.listdir("/proc"):
+        if not entry.isdigit():
+            continue
+        try:
+            head, tail = Path(f"/proc/{entry}/stat").read_text().rsplit(")", 1)
+        except OSError:
+            continue
+        fields = tail.split()
+        ticks = int(fields[11]) + int(fields[12])
+        if int(fields[2]) == pgid:
+            group += ticks
+        elif head.endswith("(postgres"):
+            postgres += ticks
+    return group / CLOCK_TICKS, postgres / CLOCK_TICKS
+
+
+def fresh_postgres_url() -> tuple[str, str]:
+    import psycopg
+
+    schema = f"axlewatch_bench_{uuid.uuid4().hex[:8]}"
+    with psycopg.connect(POSTGRES_URL, autocommit=True) as conn:
+        conn.execute(f'CREATE SCHEMA "{schema}"')
+    base = POSTGRES_URL.replace("postgresql://", "postgresql+psycopg://", 1)
+    return f"{base}?options={quote(f'-csearch_path={schema}')}", schema
+
+
+def drop_postgres_schema(schema: str) -> None:
+    import psycopg
+
+    with psycopg.connect(POSTGRES_URL, autocommit=True) as conn:
+        conn.execute(f'DROP SCHEMA IF EXISTS "{schema}" CASCADE')
+
+
+def boxes() -> list[str]:
+    return [
+        f"T01-C{c}-B{b}-A{a}-{s}"
+        for c in range(1, N_CARS + 1)
+        for b in (1, 2)
+        for a in (1, 2)
+        for s in "LR"
+    ]
+
+
+def run_load(
+    url: str,
+    key: str,
+    encoding: str,
+    windows: list[np.ndarray],
+    n: int,
+    clients: int,
+    time_limit_s: float,
+    pgid: int,
+) -> dict[str, float]:
+    """Send ``n`` windows from ``clients`` threads; throughput, latency and server CPU."""
+    slots = boxes()
+    json_samples = [json.dumps(x.astype(float).tolist()) for x in windows]
+    counter = iter(range(n))
+    lock = threading.Lock()
+    latencies: list[float] = []
+    failures: list[str] = []
+    deadline = time.monotonic() + time_limit_s
+
+    def client_loop() -> None:
+        with httpx.Client(base_url=url, headers={"X-API-Key": key}, timeout=60) as client:
+            while time.monotonic() < deadline:
+                with lock:
+                    i = next(counter, None)
+                if i is None:
+                    return
+                meta = {
+                    "window_id": str(uuid.uuid4()),
+                    "axlebox_id": slots[i % len(slots)],
+                    "recorded_at": (T0 + timedelta(seconds=i)).isoformat(),
+                    "sample_rate_hz": FS_HZ,
+                    "speed_kmh": SPEED_KMH,
+                    "unit": "m/s2",
+                }
+                k = i % len(windows)
+                t = time.perf_counter()
+                if encoding == "binary":
+                    response = client.post(
+                        "/api/v1/windows",
+                        params=meta,
+                        content=windows[k].tobytes(),
+                        headers={"Content-Type": "application/octet-stream"},
+                    )
+                else:
+                    body = json.dumps(meta)[:-1] + ', "samples": ' + json_samples[k] + "}"
+                    response = client.post(
+                        "/api/v1/windows",
+                        content=body.encode(),
+                        headers={"Content-Type": "application/json"},
+                    )
+                elapsed = time.perf_counter() - t
+                with lock:
+                    if response.status_code == 201:
+                        latencies.append(elapsed)
+                    else:
+                        failures.append(f"{response.status_code} {response.text[:200]}")
+
+    threads = [threading.Thread(target=client_loop) for _ in range(clients)]
+    server_before, postgres_before = cpu_s(pgid)
+    client_before = time.process_time()
+    started = time.perf_counter()
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    wall = time.perf_counter() - started
+    client = time.process_time() - client_before
+    server_after, postgres_after = cpu_s(pgid)
+    if failures:
+        raise RuntimeError(f"{len(failures)} failed requests, e.g. {failures[0]}")
+    done = len(latencies)
+    return {
+        "windows": done,
+        "rate": done / wall,
+        "p50_ms": float(np.percentile(latencies, 50) * 1e3),
+        "p99_ms": float(np.percentile(latencies, 99) * 1e3),
+        "server_cpu_ms": (server_after - server_before) / done * 1e3,
+        "postgres_cpu_ms": (postgres_after - postgres_before) / done * 1e3,
+        "client_cpu_ms": client / done * 1e3,
+    }
+
+
+def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray]) -> list[dict]:
+    with tempfile.TemporaryDirectory() as tmp:
+        schema = None
+        if kind == "sqlite":
+            database_url = f"sqlite:///{tmp}/bench.db"
+        else:
+            database_url, schema = fresh_postgres_url()
+        try:
+            upgrade_database(database_url)
+            ingest_key = create_key(database_url, "ingest", "bench")
+            admin_key = create_key(database_url, "admin", "bench")
+            server = BackendProcess(database_url, Path(tmp), workers=args.workers).start()
+            try:
+                train = {
+                    "id": "T01",
+                    "cars": N_CARS,
+                    "bearing": {"catalogue": "axlebox-trb-130x240"},
+                    "wheel_radius_m": WHEEL_RADIUS_M,
+                }
+                response = httpx.post(
+                    f"{server.url}/api/v1/trains", json=train, headers={"X-API-Key": admin_key}
+                )
+                response.raise_for_status()
+                assert server.process is not None
+                rows = []
+                for encoding in args.encodings:
+                    run_load(
+                        server.url,
+                        ingest_key,
+                        encoding,
+                        windows,
+                        2 * args.clients,
+                        args.clients,
+                        args.time_limit,
+                        server.process.pid,
+                    )  # warm-up
+                    result = run_load(
+                        server.url,
+                        ingest_key,
+                        encoding,
+                        windows,
+                        args.windows,
+                        args.clients,
+                        args.time_limit,
+                        server.process.pid,
+                    )
+                    rows.append({"database": kind, "encoding": encoding, **result})
+                return rows
+            finally:
+                server.stop()
+        finally:
+            if schema is not None:
+                drop_postgres_schema(schema)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--windows", type=int, default=300, help="windows per run")
+    parser.add_argument("--clients", type=int, default=8, help="concurrent clients")
+    parser.add_argument("--workers", type=int, default=2, help="uvicorn worker processes")
+    parser.add_argument("--time-limit", type=float, default=60.0, help="seconds per run at most")
+    parser.add_argument(
+        "--databases", nargs="+", default=["postgresql", "sqlite"], choices=["sqlite", "postgresql"]
+    )
+    parser.add_argument(
+        "--encodings", nargs="+", default=["binary", "json"], choices=["binary", "json"]
+    )
+    args = parser.parse_args()
+    windows = signals(16)
+    rows = [row for kind in args.databases for row in bench_database(kind, args, windows)]
+    t_diag = diagnose_ms(windows * 2)
+    cores = os.cpu_count() or 1
+    print(
+        f"{cores} cores, {args.workers} workers, {args.clients} clients, 1 s windows at "
+        f"{FS_HZ:g} Hz ({int(FS_HZ)} samples); diagnose alone: {t_diag:.1f} ms/window "
+        f"= {cores * 1e3 / t_diag:.0f} windows/s on {cores} cores at most"
+    )
+    print(
+        "CPU per window in ms; overhead = server + PostgreSQL CPU - diagnose alone "
+        "(HTTP, validation, storage, health); the clients run on the same cores."
+    )
+    print(
+        "| database | encoding | windows | windows/s | p50 ms | p99 ms | server CPU "
+        "| PostgreSQL CPU | client CPU | overhead | overhead / diagnose |"
+    )
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for r in rows:
+        postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
+        overhead = r["server_cpu_ms"] + postgres - t_diag
+        print(
+            f"| {r['database']} | {r['encoding']} | {r['windows']} | {r['rate']:.1f} "
+            f"| {r['p50_ms']:.0f} | {r['p99_ms']:.0f} | {r['server_cpu_ms']:.1f} "
+            f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {overhead:.1f} "
+            f"| {overhead / t_diag:.2f} |"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,164 @@
+"""``axlewatch worker`` end to end: the real simulator, a real backend on loopback, --fast.
+
+Each run is a subprocess, as in production; the counts come from the backend's API and
+from the worker's last progress line.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import pytest
+import tomli_w
+
+from .conftest import LiveBackend
+
+PROGRESS = re.compile(r"simulated (\d+) windows .* \| sent (\d+) \| queued (\d+) \| failed (\d+)")
+AXLEBOXES = [f"C1-B{b}-A{a}-{s}" for b in (1, 2) for a in (1, 2) for s in "LR"]
+
+
+def fleet_file(tmp_path: Path, duration_s: float, defects: Sequence[dict[str, Any]] = ()) -> Path:
+    """One train of one car at 300 km/h (reached in 1.7 s), a 0.25 s window every second."""
+    fleet = {
+        "name": "test",
+        "duration_s": duration_s,
+        "sensor": {"window_s": 0.25, "period_s": 1.0, "min_speed_kmh": 250},
+        "route": [{"accelerate_to_kmh": 300, "accel_m_s2": 50.0}, {"cruise_s": 3600}],
+        "trains": [{"id": "T01", "defects": list(defects)}],
+    }
+    path = tmp_path / "fleet.toml"
+    path.write_text(tomli_w.dumps(fleet))
+    return path
+
+
+class WorkerProcess:
+    """``axlewatch worker --fast`` against ``backend``, its log in a file."""
+
+    def __init__(self, backend: LiveBackend, fleet: Path, tmp_path: Path, *extra: str) -> None:
+        self.log_path = tmp_path / f"worker-{time.monotonic_ns()}.log"
+        command = [sys.executable, "-m", "axlewatch", "worker", "--fast", "--progress-s", "1"]
+        command += ["--backend", backend.url, "--api-key", backend.keys["ingest"]]
+        command += ["--queue-dir", str(tmp_path / "queue"), "--retry-max-s", "1", *extra]
+        env = {**os.environ, "AXLEWATCH_DATA_DIR": str(tmp_path / "worker-data")}
+        with self.log_path.open("wb") as log:
+            self.process = subprocess.Popen([*command, str(fleet)], stderr=log, env=env)
+
+    def wait(self, timeout_s: float = 120.0) -> int:
+        return self.process.wait(timeout_s)
+
+    @property
+    def log(self) -> str:
+        return self.log_path.read_text()
+
+    def counts(self) -> dict[str, int]:
+        """The last progress line: simulated, sent, queued, failed."""
+        last = PROGRESS.findall(self.log)[-1]
+        return dict(zip(("simulated", "sent", "queued", "failed"), map(int, last), strict=True))
+
+
+def wait_for_windows(backend: LiveBackend, worker: WorkerProcess, n: int) -> None:
+    deadline = time.monotonic() + 120
+    while len(backend.all_window_ids()) < n:
+        assert worker.process.poll() is None, worker.log
+        assert time.monotonic() < deadline, worker.log
+        time.sleep(0.2)
+
+
+def test_a_short_run_registers_its_assets_and_delivers_every_window_once(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    worker = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=5.0), tmp_path)
+    assert worker.wait() == 0, worker.log
+    train = live_backend.get("/api/v1/trains/T01")
+    boxes = [
+        box["id"]
+        for car in train["cars"]
+        for bogie in car["bogies"]
+        for wheelset in bogie["wheelsets"]
+        for box in wheelset["axleboxes"]
+    ]
+    assert sorted(boxes) == sorted(f"T01-{b}" for b in AXLEBOXES)
+    # windows start at t = 2, 3, 4 s (below 250 km/h before): three per axlebox
+    per_box = {box: live_backend.window_ids(box) for box in boxes}
+    assert all(len(ids) == 3 for ids in per_box.values()), per_box
+    every = [w for ids in per_box.values() for w in ids]
+    assert len(set(every)) == len(every) == 24
+    assert worker.counts() == {"simulated": 24, "sent": 24, "queued": 0, "failed": 0}
+    windows = live_backend.get("/api/v1/axleboxes/T01-C1-B2-A1-R/windows")["items"]
+    assert all(abs(w["speed_kmh"] - 300.0) < 0.5 for w in windows)
+    detail = live_backend.get(f"/api/v1/windows/{windows[0]['window_id']}")
+    assert (detail["sample_rate_hz"], detail["n_samples"]) == (25600, 6400)
+
+    again = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=3.0), tmp_path)
+    assert again.wait() == 0, again.log
+    assert "train T01: already known" in again.log
+    assert len(live_backend.all_window_ids()) == 24 + 8
+
+
+def test_backend_stopped_and_restarted_mid_run_loses_no_window(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    worker = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=7.0), tmp_path)
+    wait_for_windows(live_backend, worker, 8)
+    live_backend.stop()
+    time.sleep(4.0)  # the simulation goes on, the windows wait on disk
+    live_backend.start()
+    assert worker.wait() == 0, worker.log
+    assert "retrying" in worker.log
+    ids = live_backend.all_window_ids()
+    counts = worker.counts()
+    assert counts == {"simulated": 40, "sent": 40, "queued": 0, "failed": 0}
+    assert len(ids) == len(set(ids)) == 40
+
+
+def test_sigterm_mid_run_loses_nothing(live_backend: LiveBackend, tmp_path: Path) -> None:
+    fleet = fleet_file(tmp_path, duration_s=60.0)
+    worker = WorkerProcess(live_backend, fleet, tmp_path)
+    wait_for_windows(live_backend, worker, 8)
+    worker.process.send_signal(signal.SIGTERM)
+    assert worker.wait() == 130, worker.log
+    counts = worker.counts()
+    assert counts["simulated"] < 58 * 8  # stopped mid-run
+    assert counts["sent"] + counts["queued"] == counts["simulated"]
+    drain = WorkerProcess(live_backend, fleet, tmp_path, "--drain")
+    assert drain.wait() == 0, drain.log
+    ids = live_backend.all_window_ids()
+    assert len(ids) == len(set(ids)) == counts["simulated"]
+
+
+def bearing_defects_in_car_model() -> bool:
+    import simulator.forces
+
+    return simulator.forces.bearing_force.__module__ != "simulator.vehicle.axlebox_connection"
+
+
+@pytest.mark.skipif(
+    not bearing_defects_in_car_model(),
+    reason=(
+        "the car model still uses the linear axlebox connection, which ignores defects "
+        "(simulator/forces.py imports bearing_force from simulator.vehicle.axlebox_connection); "
+        "the tapered-roller bearing of simulator/bearing/tapered_roller.py is not wired in yet"
+    ),
+)
+def test_defective_axleboxes_end_in_alarm_with_their_fault_and_the_others_stay_ok(
+    live_backend: LiveBackend, tmp_path: Path
+) -> None:
+    defects = [
+        {"axlebox": "C1-B1-A1-L", "race": "outer", "width_mm": 1.5},
+        {"axlebox": "C1-B2-A2-R", "race": "inner", "width_mm": 1.5},
+    ]
+    worker = WorkerProcess(live_backend, fleet_file(tmp_path, 7.0, defects), tmp_path)
+    assert worker.wait() == 0, worker.log
+    summary = live_backend.get("/api/v1/fleet/summary", train_id="T01")["items"]
+    state = {item["axlebox_id"]: (item["state"], item["open_alarm_faults"]) for item in summary}
+    assert state.pop("T01-C1-B1-A1-L") == ("alarm", ["outer"])
+    assert state.pop("T01-C1-B2-A2-R") == ("alarm", ["inner"])
+    assert all(s == ("ok", []) for s in state.values()), state
