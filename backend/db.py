@@ -3,8 +3,10 @@ PostgreSQL through psycopg 3 with a connection pool. The same code runs on both.
 
 from __future__ import annotations
 
+import threading
+import weakref
 from collections.abc import Iterator
-from contextlib import contextmanager
+from contextlib import AbstractContextManager, contextmanager, nullcontext
 from pathlib import Path
 from typing import Any
 
@@ -60,6 +62,7 @@ def _sqlite_engine(url: str, database: str | None, busy_timeout_s: float) -> Eng
         write = connection.get_execution_options().get(WRITE_OPTION, False)
         connection.exec_driver_sql("BEGIN IMMEDIATE" if write else "BEGIN")
 
+    _SQLITE_WRITE_LOCKS[engine] = threading.Lock()
     return engine
 
 
@@ -68,11 +71,33 @@ def make_session_factory(engine: Engine) -> sessionmaker[Session]:
     return sessionmaker(engine, expire_on_commit=False)
 
 
+def without_transaction(session: Session) -> None:
+    """Let a read-only session run its statements in autocommit on PostgreSQL, which saves
+    the BEGIN and ROLLBACK round trips of single-statement reads (call it first). SQLite reads
+    are local and keep their deferred transaction."""
+    if session.get_bind().dialect.name == "postgresql":
+        session.connection(execution_options={"isolation_level": "AUTOCOMMIT"})
+
+
+_SQLITE_WRITE_LOCKS: weakref.WeakKeyDictionary[Engine, threading.Lock] = weakref.WeakKeyDictionary()
+
+
+def _writer_turn(factory: sessionmaker[Session]) -> AbstractContextManager[object]:
+    """SQLite has one writer at a time: the writers of one process queue on a lock, instead of
+    polling the database lock with SQLite's coarse busy-wait sleeps (up to 100 ms each)."""
+    engine = factory.kw["bind"]
+    return _SQLITE_WRITE_LOCKS.get(engine) or nullcontext()
+
+
 @contextmanager
 def transaction(factory: sessionmaker[Session]) -> Iterator[Session]:
     """A session in one write transaction: committed on success, rolled back on any exception.
 
     Sessions opened with ``factory()`` directly are for reading.
     """
-    with factory(execution_options={WRITE_OPTION: True}) as session, session.begin():
+    with (
+        _writer_turn(factory),
+        factory(execution_options={WRITE_OPTION: True}) as session,
+        session.begin(),
+    ):
         yield session

@@ -21,7 +21,7 @@ from fastapi.security import APIKeyHeader
 from sqlalchemy import select
 from sqlalchemy.orm import Session, sessionmaker
 
-from backend.db import make_engine, make_session_factory, transaction
+from backend.db import make_engine, make_session_factory, transaction, without_transaction
 from backend.errors import ApiError
 from backend.models import ApiKey, utc_now
 
@@ -120,6 +120,7 @@ class KeyCache:
 
 def _lookup(factory: sessionmaker[Session], key: str) -> Principal | None:
     with factory() as session:
+        without_transaction(session)
         row = authenticate(session, key)
         return None if row is None else Principal(row.id, row.name, row.role)
 

@@ -95,7 +95,7 @@ def populate(database_url: str, backend_url: str, admin_key: str, n_windows: int
         progress = (k - 2 * per_box / 3) / (per_box / 3)  # the defect grows in the last third
         if box in DEFECTIVE and progress > 0:
             bpfo_hz = orders["bpfo"] * speed_kmh / 3.6 / (2 * np.pi * WHEEL_RADIUS_M)
-            signal = outer_race_signal(rng, bpfo_hz, amplitude=4.0 + 8.0 * progress)
+            signal = outer_race_signal(rng, bpfo_hz, amplitude=10.0 + 30.0 * progress)
         else:
             signal = rng.normal(size=N_SAMPLES)
         query = {
@@ -202,7 +202,9 @@ def main() -> int:
                 "axlebox page": (f"{dashboard}/axlebox/{DEFECTIVE[0]}", axlebox_rendered),
             }
             cold = {name: load_time(driver, url, ok) for name, (url, ok) in pages.items()}
+            load = ", ".join(f"{x:.1f}" for x in os.getloadavg())
             print(f"\npage load in headless Chromium, goal {GOAL_S} s (median of {args.repeat})")
+            print(f"  load average of this {os.cpu_count()}-core machine: {load}")
             for name, (url, ok) in pages.items():
                 times = [load_time(driver, url, ok) for _ in range(args.repeat)]
                 median = statistics.median(times)

@@ -1,7 +1,7 @@
 """Speed of ``diagnose`` per 1 s window at 25.6 kHz, as ratios to one numpy.fft.rfft.
 
 Targets (issue #3): fixed band <= 8x one rfft of the same length, automatic band <= 40x.
-Both are measured in the same run, single-threaded, best of several repeats, on the
+Both are measured in the same run, single-threaded, in CPU time, best of several rounds, on the
 synthetic outer-race window of the test suite. Run: ``.venv/bin/python bench/bench_detection.py``.
 """
 
@@ -13,6 +13,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import sys
+import time
 import timeit
 from pathlib import Path
 
@@ -28,12 +29,14 @@ REPEATS = 15
 
 
 def best_times(funcs: dict[str, object], numbers: dict[str, int]) -> dict[str, float]:
-    """Best mean time of one call of each function, seconds. The functions take turns,
-    REPEATS rounds, so a busy moment of a shared machine hits all of them alike."""
+    """Best mean CPU time of one call of each function, seconds (process CPU time, so time
+    spent descheduled on a shared machine does not count). The functions take turns,
+    REPEATS rounds, so a busy moment hits all of them alike."""
     best = dict.fromkeys(funcs, float("inf"))
     for _ in range(REPEATS):
         for name, func in funcs.items():
-            t = timeit.timeit(func, number=numbers[name]) / numbers[name]  # type: ignore[arg-type]
+            timer = timeit.Timer(func, timer=time.process_time)  # type: ignore[arg-type]
+            t = timer.timeit(number=numbers[name]) / numbers[name]
             best[name] = min(best[name], t)
     return best
 

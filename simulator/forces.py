@@ -40,6 +40,7 @@ Scratch = namedtuple(
         "work",
         "pad",
         "bases",
+        "folded",
         "support",
         "slab_work",
         "points",
@@ -59,6 +60,7 @@ def make_scratch(model) -> Scratch:
         work=np.zeros((2, model.n_modes)),
         pad=np.zeros((2, n_fast)),
         bases=np.zeros(2, dtype=np.int64),
+        folded=np.zeros((2, model.n_modes)),
         support=np.zeros((n_fast, 2)),
         slab_work=np.zeros((2, model.slab_k.shape[0])),
         points=np.zeros((3, model.dof.shape[0], 6)),
@@ -92,39 +94,67 @@ def _irregularity(grid, row, x0, dx, x):
 
 
 @numba.njit(cache=True, fastmath=True)
-def _vertical_pads(phi_f, x, v, f, bases, n_m, kp, cp, support, work, pad):
+def _vertical_pads(m, x, v, f, bases, support, work, folded, pad):
     """Vertical pad forces of both rails at every fastening, rail r's modes at bases[r]:
-    p_rj = Φ_j·(k·q_r + c·q̇_r) − support_jr, support = k·z_s + c·ż_s of the slab below;
-    f_r −= Φᵀ·p_r.
+    p_rj = Φ_j·(k·q_r + c·q̇_r) − support_jr (support = k·z_s + c·ż_s of the slab below),
+    and f_r −= Φᵀ·p_r.
 
-    Both rails are done in one sweep so that each row Φ_j is read once.
+    On the equally spaced fastenings the ring harmonics n and N_f − n take the same values
+    (up to sign), so Φ = Ψ·Fold with Ψ the distinct columns; and fastening N−1−j mirrors
+    fastening j (cosines symmetric, sines antisymmetric), so half the rows suffice.
     """
-    n_fast = phi_f.shape[0]
-    wl = work[0]
-    wr = work[1]
-    bl = bases[0]
-    br = bases[1]
-    for k in range(n_m):
-        wl[k] = kp * x[bl + k] + cp * v[bl + k]
-        wr[k] = kp * x[br + k] + cp * v[br + k]
-    for j in range(n_fast):
-        row = phi_f[j]
-        acc_l = 0.0
-        acc_r = 0.0
+    psi = m.fastening_basis
+    n_fast, n_u = psi.shape
+    n_m = m.n_modes
+    kp = m.pad_k[0]
+    cp = m.pad_c[0]
+    for r in range(2):
+        for u in range(n_u):
+            work[r, u] = 0.0
+            folded[r, u] = 0.0
+        base = bases[r]
         for k in range(n_m):
-            acc_l += row[k] * wl[k]
-            acc_r += row[k] * wr[k]
-        pad[0, j] = acc_l - support[j, 0]
-        pad[1, j] = acc_r - support[j, 1]
-    fl = f[bl : bl + n_m]
-    fr = f[br : br + n_m]
-    for j in range(n_fast):
-        row = phi_f[j]
-        pl = pad[0, j]
-        pr = pad[1, j]
+            u = m.fold_index[k]
+            if u >= 0:
+                work[r, u] += m.fold_sign[k] * (kp * x[base + k] + cp * v[base + k])
+    # rows j and N−1−j differ only in the sign of the antisymmetric columns: sweep half
+    n_sym = m.n_symmetric
+    half = n_fast // 2
+    for r in range(2):
+        w = work[r]
+        g = folded[r]
+        for j in range(half):
+            row = psi[j]
+            even = 0.0
+            odd = 0.0
+            for u in range(n_sym):
+                even += row[u] * w[u]
+            for u in range(n_sym, n_u):
+                odd += row[u] * w[u]
+            pad[r, j] = even + odd - support[j, r]
+            pad[r, n_fast - 1 - j] = even - odd - support[n_fast - 1 - j, r]
+        if n_fast % 2 == 1:
+            row = psi[half]
+            acc = 0.0
+            for u in range(n_u):
+                acc += row[u] * w[u]
+            pad[r, half] = acc - support[half, r]
+            for u in range(n_u):
+                g[u] += row[u] * pad[r, half]
+        for j in range(half):
+            row = psi[j]
+            p_sum = pad[r, j] + pad[r, n_fast - 1 - j]
+            p_diff = pad[r, j] - pad[r, n_fast - 1 - j]
+            for u in range(n_sym):
+                g[u] += row[u] * p_sum
+            for u in range(n_sym, n_u):
+                g[u] += row[u] * p_diff
+    for r in range(2):
+        base = bases[r]
         for k in range(n_m):
-            fl[k] -= row[k] * pl
-            fr[k] -= row[k] * pr
+            u = m.fold_index[k]
+            if u >= 0:
+                f[base + k] -= m.fold_sign[k] * folded[r, u]
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -187,7 +217,7 @@ def _track_forces(m, x, v, f, sc):
     # vertical: pads between each rail and the slab's elastic surface
     sc.bases[0] = m.rail_start
     sc.bases[1] = m.rail_start + 3 * n_m
-    _vertical_pads(phi_f, x, v, f, sc.bases, n_m, kp, cp, sc.support, sc.work, sc.pad)
+    _vertical_pads(m, x, v, f, sc.bases, sc.support, sc.work, sc.folded, sc.pad)
     for j in range(n_fast):
         s0 = (j // fps) * n_sm
         for r in range(2):

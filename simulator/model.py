@@ -86,6 +86,11 @@ Model = namedtuple(
         "pad_k",  # (3,)
         "pad_c",  # (3,)
         "fastening_shapes",  # (n_fastenings, n_modes)
+        "fastening_basis",  # (n_fastenings, n_distinct): the distinct columns Ψ of Φ,
+        # mirror-symmetric ones (Ψ[N−1−j] = Ψ[j]) first, antisymmetric ones after
+        "n_symmetric",  # how many columns of Ψ are mirror-symmetric
+        "fold_index",  # (n_modes,) column of Ψ equal to ± this mode's column (−1: zero)
+        "fold_sign",  # (n_modes,) that sign
         "gram_rows",  # sparse Φᵀ·Φ over the fastenings: rows, cols, values
         "gram_cols",
         "gram_vals",
@@ -187,6 +192,10 @@ def assemble(
     spacing = track.fastening.spacing_m
     x_fast = (np.arange(n_fast) + 0.5) * spacing
     fastening_shapes = np.ascontiguousarray(mode_shapes(n_h, track.period_m, x_fast))
+    basis_columns, fold_index, fold_sign = fold_aliased_columns(fastening_shapes)
+    basis, fold_index, n_symmetric = order_by_mirror_symmetry(
+        fastening_shapes[:, basis_columns], fold_index
+    )
     gram = fastening_shapes.T @ fastening_shapes
     gram[np.abs(gram) < 1e-9 * n_fast] = 0.0
     gram_rows, gram_cols = np.nonzero(gram)
@@ -280,6 +289,10 @@ def assemble(
             ]
         ),
         fastening_shapes=fastening_shapes,
+        fastening_basis=np.ascontiguousarray(basis),
+        n_symmetric=n_symmetric,
+        fold_index=fold_index,
+        fold_sign=fold_sign,
         gram_rows=gram_rows.astype(np.int64),
         gram_cols=gram_cols.astype(np.int64),
         gram_vals=gram[gram_rows, gram_cols],
@@ -303,3 +316,46 @@ def assemble(
 def index_slice(index: IndexMap, block: str) -> slice:
     start, length = index.track_blocks[block]
     return slice(start, start + length)
+
+
+def fold_aliased_columns(shapes: np.ndarray) -> tuple[list[int], np.ndarray, np.ndarray]:
+    """Distinct columns of ``shapes`` and, per column, which distinct one it equals and the
+    sign (index −1 for a column that vanishes at every point)."""
+    tolerance = 1e-9
+    distinct: list[int] = []
+    index = np.full(shapes.shape[1], -1, dtype=np.int64)
+    sign = np.zeros(shapes.shape[1])
+    for k in range(shapes.shape[1]):
+        column = shapes[:, k]
+        if np.max(np.abs(column)) < tolerance:
+            continue
+        for u, d in enumerate(distinct):
+            for candidate in (1.0, -1.0):
+                if np.max(np.abs(column - candidate * shapes[:, d])) < tolerance:
+                    index[k], sign[k] = u, candidate
+                    break
+            if index[k] >= 0:
+                break
+        else:
+            distinct.append(k)
+            index[k], sign[k] = len(distinct) - 1, 1.0
+    return distinct, index, sign
+
+
+def order_by_mirror_symmetry(
+    basis: np.ndarray, fold_index: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, int]:
+    """Reorder the columns of ``basis`` so that those with Ψ[N−1−j] = Ψ[j] come first and
+    those with Ψ[N−1−j] = −Ψ[j] after (fastenings at (j + ½)·d on the ring make every
+    cosine symmetric and every sine antisymmetric); remap ``fold_index``. Raises if a
+    column is neither."""
+    mirrored = basis[::-1]
+    symmetric = [u for u in range(basis.shape[1]) if np.allclose(mirrored[:, u], basis[:, u])]
+    anti = [u for u in range(basis.shape[1]) if np.allclose(mirrored[:, u], -basis[:, u])]
+    if len(symmetric) + len(anti) != basis.shape[1]:
+        raise ValueError("fastening mode columns are not mirror-(anti)symmetric")
+    order = symmetric + anti
+    new_position = np.empty(len(order), dtype=np.int64)
+    new_position[order] = np.arange(len(order))
+    remapped = np.where(fold_index >= 0, new_position[np.maximum(fold_index, 0)], -1)
+    return basis[:, order], remapped.astype(np.int64), len(symmetric)

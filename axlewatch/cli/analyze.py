@@ -210,7 +210,8 @@ def _report(
     lines.append(
         f"summary: {s['alarm']} alarm, {s['warning']} warning, {s['ok']} ok; "
         f"alarms outer {summary['alarms_by_fault']['outer']}, "
-        f"inner {summary['alarms_by_fault']['inner']}; verdict: {summary['verdict']}"
+        f"inner {summary['alarms_by_fault']['inner']} (verdict needs "
+        f"{summary['alarms_needed']}); verdict: {summary['verdict']}"
     )
     if len(results) == 1:
         for name in ("bpfo", "bpfi"):

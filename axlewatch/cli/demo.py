@@ -237,6 +237,8 @@ def run(args: argparse.Namespace, settings: Settings) -> int:
                 backend_url,
                 "--api-key",
                 keys["read"],
+                "--admin-key",
+                keys["admin"],
                 "--host",
                 "127.0.0.1",
                 "--port",

@@ -1,9 +1,10 @@
 """The decision for one window: ``diagnose(x, fs, shaft_hz, bearing, config) -> Diagnosis``.
 
-Steps (each in its own module): one rfft of the window; cepstrum pre-whitening; the
-demodulation band; the squared envelope spectrum (SES) of that band; the BPFO/BPFI/FTF/BSF
-indicators with thresholds from the no-fault statistics; time features of the raw and the
-band-passed window; the decision.
+Steps (each in its own module): the rfft of the window; cepstrum pre-whitening of the
+rfft of the end-tapered window (``end_taper``); the demodulation band; the squared
+envelope spectrum (SES) of that band; the BPFO/BPFI/FTF/BSF indicators with thresholds
+from the no-fault statistics; time features of the raw and the band-passed window; the
+decision.
 
 The band is ``config.band_hz`` if set. Otherwise the candidates are the
 ``config.kurtogram_bands`` bands of highest kurtosis in the fast kurtogram (at least

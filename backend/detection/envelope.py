@@ -11,8 +11,9 @@ forward FFT of the window serves every step:
   baseband and invert with an FFT of length M (see ``squared_envelope_spectra``), giving
   the complex envelope z sampled at M / T (T = N / fs, the window length);
 - the squared envelope spectrum SES(alpha) = |FFT(|z|^2 - mean |z|^2)|^2 at alpha = j / T
-  (Randall & Antoni, MSSP 25 (2011) 485-520, section 3.3). No window: bins are then
-  uncorrelated for stationary noise, which the statistical threshold relies on. The
+  (Randall & Antoni, MSSP 25 (2011) 485-520, section 3.3). No window of its own (the caller's
+  end taper leaves most of the window flat): bins are then nearly uncorrelated for
+  stationary noise, which the statistical threshold relies on. The
   envelope FFTs run in single precision (ample for a spectrum read against its local floor).
 """
 

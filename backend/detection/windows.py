@@ -8,6 +8,7 @@ from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
+from scipy import stats
 
 from backend.detection.config import DetectionConfig
 from backend.detection.diagnosis import Diagnosis, diagnose
@@ -21,18 +22,35 @@ DEFAULT_WINDOW_S = 1.0
 class RecordingDiagnosis:
     """Every window's diagnosis (with its start time, s) and the verdict over them.
 
-    The verdict is the fault named by most ``alarm`` windows, ``none`` if no window alarms.
+    The verdict is the fault named by most ``alarm`` windows, provided they are at least
+    ``alarms_needed``: the smallest count k that n fault-free windows reach with probability
+    at most alpha, P(Binomial(n, alpha) >= k) <= alpha, alpha being the per-window
+    false-alarm probability. A long healthy record then does not turn faulty on one
+    chance alarm (at 1e-3: 1 window of 1, 2 of 2 to 45, 3 of 46 to 191, 4 of 192 to 429).
     """
 
     window_s: float
     starts_s: list[float]
     windows: list[Diagnosis]
+    false_alarm_probability: float
+
+    @property
+    def alarms_needed(self) -> int:
+        """Alarm windows of one fault needed for that fault's verdict."""
+        n, alpha = len(self.windows), self.false_alarm_probability
+        k = 1
+        while k < n and stats.binom.sf(k - 1, n, alpha) > alpha:
+            k += 1
+        return k
 
     @property
     def verdict(self) -> Literal["none", "outer", "inner"]:
-        """Fault of most alarm windows, or ``none``."""
+        """Fault of most alarm windows if they are at least ``alarms_needed``, else none."""
         alarms = Counter(d.fault for d in self.windows if d.status == "alarm")
-        return alarms.most_common(1)[0][0] if alarms else "none"
+        if not alarms:
+            return "none"
+        fault, count = alarms.most_common(1)[0]
+        return fault if count >= self.alarms_needed else "none"
 
     def summary(self) -> dict[str, Any]:
         """Counts per status and per alarmed fault, and the verdict (JSON-safe)."""
@@ -43,6 +61,7 @@ class RecordingDiagnosis:
             "window_s": self.window_s,
             "status": {k: status.get(k, 0) for k in ("ok", "warning", "alarm")},
             "alarms_by_fault": {k: alarms.get(k, 0) for k in ("outer", "inner")},
+            "alarms_needed": self.alarms_needed,
             "verdict": self.verdict,
         }
 
@@ -72,5 +91,8 @@ def diagnose_recording(
         if progress is not None:
             progress(k + 1, len(starts))
     return RecordingDiagnosis(
-        window_s=size / fs, starts_s=[s / fs for s in starts], windows=windows
+        window_s=size / fs,
+        starts_s=[s / fs for s in starts],
+        windows=windows,
+        false_alarm_probability=(config or DetectionConfig()).false_alarm_probability,
     )

@@ -24,7 +24,7 @@ from sqlalchemy import insert, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
-from backend.db import transaction
+from backend.db import transaction, without_transaction
 from backend.detection import DetectionError, Diagnosis, FaultOrders, diagnose, shaft_rate_hz
 from backend.errors import ApiError, invalid, not_found
 from backend.models import (
@@ -267,6 +267,7 @@ def ingest_window(
     """Inline ingestion (blocking: run it in a worker thread). Returns (result, created)."""
     window_id = str(data.meta.window_id)
     with sessions() as session:
+        without_transaction(session)
         slot = session.execute(
             select(
                 Axlebox.wheel_radius_m,

@@ -383,10 +383,13 @@ def register(app: Dash, client: BackendClient) -> None:
     @guarded
     def render_waterfall(axlebox_id: str, time_range: dict[str, str | None]) -> Any:
         start, end = time_range.get("start"), time_range.get("end")
-        points = client.trend(axlebox_id, 2, start, end)["points"]
+        with ThreadPoolExecutor(max_workers=2) as pool:
+            pending_trend = pool.submit(client.trend, axlebox_id, 2, start, end)
+            pending_axlebox = pool.submit(client.axlebox, axlebox_id)
+            points, axlebox = pending_trend.result()["points"], pending_axlebox.result()
         if not points:
             return dbc.Alert("No envelope spectra in this time range.", color="info")
-        orders = client.axlebox(axlebox_id)["bearing"]["fault_orders"]
+        orders = axlebox["bearing"]["fault_orders"]
         top_hz = figures.waterfall_span_hz(orders, max(p["shaft_hz"] for p in points))
         waterfall = client.waterfall(
             axlebox_id, WATERFALL_MAX_TIMES, WATERFALL_MAX_FREQUENCIES, top_hz, start, end

@@ -137,6 +137,7 @@ class SimulationProcesses:
         context = mp.get_context("spawn")
         self.counters = counters
         self.stop_flag = context.RawValue("b", 0)
+        self.killed: set[int | None] = set()
         self.processes = [
             context.Process(
                 target=process_main,
@@ -156,8 +157,8 @@ class SimulationProcesses:
         return not any(p.is_alive() for p in self.processes)
 
     def failed(self) -> int:
-        """How many processes ended with an error."""
-        return sum(p.exitcode not in (0, None) for p in self.processes)
+        """How many processes ended with an error (not counting those killed by ``stop``)."""
+        return sum(p.exitcode not in (0, None) and p.pid not in self.killed for p in self.processes)
 
     def stop(self, timeout_s: float = 1.0) -> None:
         """Ask every process to end; kill those still busy after ``timeout_s`` (a window
@@ -167,5 +168,6 @@ class SimulationProcesses:
         for process in self.processes:
             process.join(max(0.0, deadline - time.monotonic()))
             if process.is_alive():
+                self.killed.add(process.pid)
                 process.kill()
                 process.join()

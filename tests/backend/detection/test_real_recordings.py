@@ -4,8 +4,9 @@ The manifest's ``evaluation`` block gives, per file, the variable, sample rate, 
 fault orders and the truth (none, inner, outer, ball); a ball fault must be reported as
 neither race. A recording is classified as the product and ``axlewatch analyze`` do it:
 cut into 1 s windows, each diagnosed with the default configuration, the verdict being the
-fault of most alarm windows. Beyond the verdict, no window may name the wrong race, and no
-window of a healthy or ball-fault bearing may raise an alarm. Run with ``-s`` for the table
+fault of most alarm windows (given enough of them, see ``RecordingDiagnosis``). Beyond the
+verdict, no window may name the wrong race, and no window of a healthy or ball-fault
+bearing may raise an alarm. Run with ``-s`` for the table
 of indicators and margins (margin = score / threshold; median and worst over the windows),
 which docs/detection.md reproduces.
 """

@@ -118,11 +118,17 @@ def dense_track_matrices(assembled) -> tuple[np.ndarray, np.ndarray]:
     return k_mat, c_mat
 
 
-def test_compiled_track_forces_equal_the_dense_model() -> None:
-    """The fast path (sparse Φᵀ·Φ, per-slab sums) is exactly −K·x − C·v."""
+@pytest.mark.parametrize(
+    "track",
+    [TrackParameters(), TrackParameters(slabs=5, slab=SlabParameters(length_m=5.6, fastenings_per_slab=9))],
+    ids=["48-fastenings", "45-fastenings"],
+)
+def test_compiled_track_forces_equal_the_dense_model(track: TrackParameters) -> None:
+    """The fast path (folded, mirrored and sparse products, per-slab sums and the mortar's
+    modal matrix) is exactly −K·x − C·v of the independently assembled track."""
     assembled = assemble(
         VehicleParameters(),
-        TrackParameters(),
+        track,
         ContactParameters(),
         axlebox_connection.pack_params(VehicleParameters().connection),
         [np.zeros((0, 5))] * 8,
