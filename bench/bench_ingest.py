@@ -12,10 +12,13 @@ Run: ``.venv/bin/python bench/bench_ingest.py [--windows 300] [--clients 8] [--w
 
 from __future__ import annotations
 
+import os
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per diagnosis, here and in the server
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
 import argparse
 import json
-import os
-import statistics
 import sys
 import tempfile
 import threading
@@ -52,17 +55,20 @@ def signals(n: int) -> list[np.ndarray]:
     return [rng.normal(0.0, 1.0, int(FS_HZ)).astype("<f4") for _ in range(n)]
 
 
-def diagnose_ms(windows: list[np.ndarray]) -> float:
-    """Median time of ``diagnose`` alone per window, ms (single thread, this process)."""
+def diagnose_ms(windows: list[np.ndarray], rounds: int = 3) -> float:
+    """CPU time of ``diagnose`` alone per window, ms: best of ``rounds`` passes over
+    ``windows`` in this process (CPU time, like the server figures, so time spent
+    descheduled on a shared machine does not count)."""
     orders = get_bearing("axlebox-trb-130x240").orders()
     fault_orders = FaultOrders(orders.bpfo, orders.bpfi, orders.ftf, orders.bsf)
     shaft = shaft_rate_hz(SPEED_KMH, WHEEL_RADIUS_M)
-    times = []
-    for x in windows:
-        t = time.perf_counter()
-        diagnose(x.astype(float), FS_HZ, shaft, fault_orders)
-        times.append(time.perf_counter() - t)
-    return statistics.median(times) * 1e3
+    best = float("inf")
+    for _ in range(rounds):
+        started = time.process_time()
+        for x in windows:
+            diagnose(x.astype(float), FS_HZ, shaft, fault_orders)
+        best = min(best, (time.process_time() - started) / len(windows))
+    return best * 1e3
 
 
 def cpu_s(pgid: int) -> tuple[float, float]:

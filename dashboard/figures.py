@@ -286,13 +286,30 @@ def waterfall_span_hz(fault_orders: dict[str, float], shaft_hz: float) -> float:
     return WATERFALL_SPAN * max(fault_orders.values(), default=1.0) * shaft_hz
 
 
+def row_labels(times: Sequence[str]) -> list[str]:
+    """Distinct labels (UTC, to the second) of the waterfall's rows, oldest first.
+
+    The rows are a category axis: one row per (bucket of) window(s), evenly drawn whatever the
+    gaps in time, and drawn several times faster by plotly than a date axis.
+    """
+    labels: list[str] = []
+    for time in times:
+        label = plot_time(time)[:19]
+        while label in labels:
+            label += "′"
+        labels.append(label)
+    return labels
+
+
 def waterfall_figure(waterfall: dict[str, Any]) -> Figure:
     """Heat map of envelope spectra over time (dB re the largest value), with fault markers."""
-    times = [plot_time(t) for t in waterfall["times"]]
+    times = row_labels(waterfall["times"])
     if not times:
         return empty_figure("No envelope spectra in this time range.", 380)
     frequency = np.asarray(waterfall["frequency_hz"], dtype=float)
     amplitude = np.asarray(waterfall["amplitude"], dtype=float).reshape(len(times), frequency.size)
+    above_dc = frequency > 0  # the SES at 0 Hz is the mean power, not a line: leave it out
+    frequency, amplitude = frequency[above_dc], amplitude[:, above_dc]
     peak = float(amplitude.max()) if amplitude.size else 0.0
     floor = peak * 10 ** (WATERFALL_FLOOR_DB / 10)
     level_db = 10 * np.log10(np.maximum(amplitude, floor) / peak) if peak > 0 else amplitude
@@ -340,7 +357,7 @@ def waterfall_figure(waterfall: dict[str, Any]) -> Figure:
         380,
         "Envelope spectra over time",
         xaxis=_axis("frequency [Hz]"),
-        yaxis=_axis("time (UTC)"),
+        yaxis=_axis("time (UTC)", type="category", dtick=max(1, len(times) // 8)),
         shapes=shapes,
         annotations=annotations,
     )
@@ -411,6 +428,7 @@ def trend_figure(trend: dict[str, Any]) -> Figure:
     axes = [f"y{i}" if i > 1 else "y" for i in range(1, n_rows + 1)]
     hover = "%{x}<br>%{y:.3g}<br>%{text}<extra>%{fullData.name}</extra>"
     data: list[dict[str, Any]] = []
+    status_colours = [STATE_STYLES[p["status"]].colour for p in points]
     for row, (name, _) in enumerate(TREND_FEATURES):
         data += _baseline_traces(
             times, (baseline.get("features") or {}).get(name), axes[row], row == 0
@@ -421,9 +439,10 @@ def trend_figure(trend: dict[str, Any]) -> Figure:
                 "x": times,
                 "y": [p["features"].get(name) for p in points],
                 "yaxis": axes[row],
-                "mode": "lines+markers",
+                # Markers (coloured by status) on the first row only: they cost drawing time.
+                "mode": "lines+markers" if row == 0 else "lines",
                 "line": {"color": SERIES_COLOURS[0], "width": 1},
-                "marker": {"size": 5, "color": [STATE_STYLES[p["status"]].colour for p in points]},
+                "marker": {"size": 5, "color": status_colours},
                 "name": name.replace("_", " "),
                 "customdata": window_ids,
                 "text": labels,
@@ -440,9 +459,8 @@ def trend_figure(trend: dict[str, Any]) -> Figure:
                 "x": times,
                 "y": [p["indicators"][name]["score"] for p in points],
                 "yaxis": indicator_axis,
-                "mode": "lines+markers",
+                "mode": "lines",
                 "line": {"color": colour, "width": 1.2},
-                "marker": {"size": 4},
                 "name": f"{name.upper()} score",
                 "customdata": window_ids,
                 "text": labels,

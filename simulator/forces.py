@@ -43,6 +43,7 @@ Scratch = namedtuple(
         "folded",
         "support",
         "slab_work",
+        "slab_pad",
         "points",
         "vec",
         "rollers",
@@ -62,7 +63,8 @@ def make_scratch(model) -> Scratch:
         bases=np.zeros(2, dtype=np.int64),
         folded=np.zeros((2, model.n_modes)),
         support=np.zeros((n_fast, 2)),
-        slab_work=np.zeros((2, model.slab_k.shape[0])),
+        slab_work=np.zeros((2, model.slab_n_modes * n_fast // model.fastenings_per_slab)),
+        slab_pad=np.zeros(2 * model.fastenings_per_slab),
         points=np.zeros((3, model.dof.shape[0], 6)),
         vec=np.zeros((3, 3)),
         rollers=np.zeros((2, 21)),
@@ -100,8 +102,9 @@ def _vertical_pads(m, x, v, f, bases, support, work, folded, pad):
     and f_r −= Φᵀ·p_r.
 
     On the equally spaced fastenings the ring harmonics n and N_f − n take the same values
-    (up to sign), so Φ = Ψ·Fold with Ψ the distinct columns; and fastening N−1−j mirrors
-    fastening j (cosines symmetric, sines antisymmetric), so half the rows suffice.
+    (up to sign), so Φ = Ψ·Fold with Ψ the distinct columns: the products run over Ψ, and
+    both rails share each row read. (Also splitting the rows by their mirror symmetry
+    j ↔ N−1−j was measured slower: the loops get too short to vectorise.)
     """
     psi = m.fastening_basis
     n_fast, n_u = psi.shape
@@ -112,49 +115,38 @@ def _vertical_pads(m, x, v, f, bases, support, work, folded, pad):
         for u in range(n_u):
             work[r, u] = 0.0
             folded[r, u] = 0.0
-        base = bases[r]
+        q = x[bases[r] : bases[r] + n_m]
+        qd = v[bases[r] : bases[r] + n_m]
         for k in range(n_m):
             u = m.fold_index[k]
             if u >= 0:
-                work[r, u] += m.fold_sign[k] * (kp * x[base + k] + cp * v[base + k])
-    # rows j and N−1−j differ only in the sign of the antisymmetric columns: sweep half
-    n_sym = m.n_symmetric
-    half = n_fast // 2
+                work[r, u] += m.fold_sign[k] * (kp * q[k] + cp * qd[k])
+    wl = work[0]
+    wr = work[1]
+    for j in range(n_fast):
+        row = psi[j]
+        acc_l = 0.0
+        acc_r = 0.0
+        for u in range(n_u):
+            acc_l += row[u] * wl[u]
+            acc_r += row[u] * wr[u]
+        pad[0, j] = acc_l - support[j, 0]
+        pad[1, j] = acc_r - support[j, 1]
+    gl = folded[0]
+    gr = folded[1]
+    for j in range(n_fast):
+        row = psi[j]
+        pl = pad[0, j]
+        pr = pad[1, j]
+        for u in range(n_u):
+            gl[u] += row[u] * pl
+            gr[u] += row[u] * pr
     for r in range(2):
-        w = work[r]
-        g = folded[r]
-        for j in range(half):
-            row = psi[j]
-            even = 0.0
-            odd = 0.0
-            for u in range(n_sym):
-                even += row[u] * w[u]
-            for u in range(n_sym, n_u):
-                odd += row[u] * w[u]
-            pad[r, j] = even + odd - support[j, r]
-            pad[r, n_fast - 1 - j] = even - odd - support[n_fast - 1 - j, r]
-        if n_fast % 2 == 1:
-            row = psi[half]
-            acc = 0.0
-            for u in range(n_u):
-                acc += row[u] * w[u]
-            pad[r, half] = acc - support[half, r]
-            for u in range(n_u):
-                g[u] += row[u] * pad[r, half]
-        for j in range(half):
-            row = psi[j]
-            p_sum = pad[r, j] + pad[r, n_fast - 1 - j]
-            p_diff = pad[r, j] - pad[r, n_fast - 1 - j]
-            for u in range(n_sym):
-                g[u] += row[u] * p_sum
-            for u in range(n_sym, n_u):
-                g[u] += row[u] * p_diff
-    for r in range(2):
-        base = bases[r]
+        fr = f[bases[r] : bases[r] + n_m]
         for k in range(n_m):
             u = m.fold_index[k]
             if u >= 0:
-                f[base + k] -= m.fold_sign[k] * folded[r, u]
+                fr[k] -= m.fold_sign[k] * folded[r, u]
 
 
 @numba.njit(cache=True, fastmath=True)
@@ -167,28 +159,21 @@ def _track_forces(m, x, v, f, sc):
     n_sm = m.slab_n_modes
     n_slabs = n_fast // fps
     shapes = m.slab_shapes
-    # modal stiffness and damping of the rails and slabs
-    for b in range(6):
-        d = b % 3
-        base = m.rail_start + b * n_m
-        q = x[base : base + n_m]
-        qd = v[base : base + n_m]
-        fr = f[base : base + n_m]
-        kr = m.rail_k[d]
-        cr = m.rail_c[d]
-        for k in range(n_m):
-            fr[k] -= kr[k] * q[k] + cr[k] * qd[k]
-    n_slab_dof = m.slab_k.shape[0]
+    # diagonal terms: rail and slab modal stiffness and damping, slab lateral supports
+    n_track = m.track_k.shape[0]
+    t0 = m.rail_start
+    qt = x[t0 : t0 + n_track]
+    qtd = v[t0 : t0 + n_track]
+    ft = f[t0 : t0 + n_track]
+    for k in range(n_track):
+        ft[k] -= m.track_k[k] * qt[k] + m.track_c[k] * qtd[k]
+    n_slab_dof = m.slab_n_modes * n_slabs
     qs = x[m.slab_start : m.slab_start + n_slab_dof]
     qsd = v[m.slab_start : m.slab_start + n_slab_dof]
     fs = f[m.slab_start : m.slab_start + n_slab_dof]
-    for k in range(n_slab_dof):
-        fs[k] -= m.slab_k[k] * qs[k] + m.slab_c[k] * qsd[k]
     ql = x[m.slab_lat_start : m.slab_lat_start + n_slabs]
     qld = v[m.slab_lat_start : m.slab_lat_start + n_slabs]
     fl = f[m.slab_lat_start : m.slab_lat_start + n_slabs]
-    for i in range(n_slabs):
-        fl[i] -= 2 * fps * (m.slab_lat_k * ql[i] + m.slab_lat_c * qld[i])
     # CA mortar: the same support points under every slab, so its modal matrix
     # Σ_points Sᵀ·S is one (n_sm × n_sm) matrix; pads see k·z_s + c·ż_s of the slab
     kp = m.pad_k[0]
@@ -201,30 +186,41 @@ def _track_forces(m, x, v, f, sc):
     gram = m.slab_gram
     for i in range(n_slabs):
         s0 = i * n_sm
+        wm = w_mortar[s0 : s0 + n_sm]
+        fsi = fs[s0 : s0 + n_sm]
         for a in range(n_sm):
+            g_row = gram[a]
             acc = 0.0
             for b in range(n_sm):
-                acc += gram[a, b] * w_mortar[s0 + b]
-            fs[s0 + a] -= acc
+                acc += g_row[b] * wm[b]
+            fsi[a] -= acc
     for j in range(n_fast):
         s0 = (j // fps) * n_sm
+        wp = w_pad[s0 : s0 + n_sm]
         for r in range(2):
             row = shapes[j, r]
             acc = 0.0
             for k in range(n_sm):
-                acc += row[k] * w_pad[s0 + k]
+                acc += row[k] * wp[k]
             sc.support[j, r] = acc
     # vertical: pads between each rail and the slab's elastic surface
     sc.bases[0] = m.rail_start
     sc.bases[1] = m.rail_start + 3 * n_m
     _vertical_pads(m, x, v, f, sc.bases, sc.support, sc.work, sc.folded, sc.pad)
-    for j in range(n_fast):
-        s0 = (j // fps) * n_sm
-        for r in range(2):
-            row = shapes[j, r]
-            p = sc.pad[r, j]
-            for k in range(n_sm):
-                fs[s0 + k] += row[k] * p
+    # pads push the slab: per slab, f_s += Sᵀ·p over its 2·fps support points
+    shapes_t = m.slab_shapes_t
+    p_local = sc.slab_pad
+    for i in range(n_slabs):
+        for l in range(fps):
+            p_local[2 * l] = sc.pad[0, i * fps + l]
+            p_local[2 * l + 1] = sc.pad[1, i * fps + l]
+        fsi = fs[i * n_sm : (i + 1) * n_sm]
+        for a in range(n_sm):
+            row = shapes_t[a]
+            acc = 0.0
+            for c in range(2 * fps):
+                acc += row[c] * p_local[c]
+            fsi[a] += acc
     work = sc.work[0]
     for r in range(2):
         base = m.rail_start + (r * 3 + 1) * n_m
@@ -313,18 +309,24 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             bv = m.rail_start + (side * 3) * n_m
             bl = bv + n_m
             bt = bl + n_m
+            qv = x[bv : bv + n_m]
+            ql = x[bl : bl + n_m]
+            qld = v[bl : bl + n_m]
+            qt = x[bt : bt + n_m]
+            qtd = v[bt : bt + n_m]
+            phi = sc.phi
             zr = 0.0
             yr = 0.0
             vyr = 0.0
             th = 0.0
             vth = 0.0
             for k in range(n_m):
-                p = sc.phi[k]
-                zr += p * x[bv + k]
-                yr += p * x[bl + k]
-                vyr += p * v[bl + k]
-                th += p * x[bt + k]
-                vth += p * v[bt + k]
+                p = phi[k]
+                zr += p * qv[k]
+                yr += p * ql[k]
+                vyr += p * qld[k]
+                th += p * qt[k]
+                vth += p * qtd[k]
             iz, _ = _irregularity(irr, side, irr_x0, irr_dx, x_abs)
             iy, diy = _irregularity(irr, 2 + side, irr_x0, irr_dx, x_abs)
             y_head = yr - h * th + iy
@@ -355,11 +357,15 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             f[ws[3]] += sgn * b0 * normal + rr * fy
             f[ws[4]] -= rr * fx
             f[ws[5]] -= sgn * b0 * fx
+            fv = f[bv : bv + n_m]
+            fl = f[bl : bl + n_m]
+            ft = f[bt : bt + n_m]
+            h_fy = h * fy
             for k in range(n_m):
-                p = sc.phi[k]
-                f[bv + k] -= p * normal
-                f[bl + k] -= p * fy
-                f[bt + k] += p * h * fy
+                p = phi[k]
+                fv[k] -= p * normal
+                fl[k] -= p * fy
+                ft[k] += p * h_fy
             wheel_forces[2 * w + side] = normal
             wheel_forces[N_WHEELS + 2 * w + side] = fy
 
@@ -369,8 +375,10 @@ def accelerations(m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel
     """out = M⁻¹·F(x, v) at reference position x_ref (m), speed (m/s), acceleration (m/s²)."""
     f = sc.forces
     n = f.shape[0]
+    const_force = m.const_force
+    long_mass = m.long_mass
     for i in range(n):
-        f[i] = m.const_force[i] - m.long_mass[i] * acc_ref
+        f[i] = const_force[i] - long_mass[i] * acc_ref
     add_suspension_forces(
         m.dof, m.el_bodies, m.el_points, m.el_k, m.el_c, m.el_pre, m.el_kr, x, v, f, sc.points
     )
@@ -381,5 +389,6 @@ def accelerations(m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel
         f[m.dof[m.ws_body[w], 4]] += m.traction_per_acc * hold
     _track_forces(m, x, v, f, sc)
     _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces)
+    inv_mass = m.inv_mass
     for i in range(n):
-        out[i] = f[i] * m.inv_mass[i]
+        out[i] = f[i] * inv_mass[i]

@@ -81,14 +81,12 @@ Model = namedtuple(
         "period",
         "n_modes",
         "rail_start",  # index of the first rail mode
-        "rail_k",  # (3, n_modes)
-        "rail_c",  # (3, n_modes)
+        "track_k",  # (n_track,) diagonal stiffness of the track DOF: rail and slab modes,
+        "track_c",  # slab lateral supports; and damping
         "pad_k",  # (3,)
         "pad_c",  # (3,)
         "fastening_shapes",  # (n_fastenings, n_modes)
-        "fastening_basis",  # (n_fastenings, n_distinct): the distinct columns Ψ of Φ,
-        # mirror-symmetric ones (Ψ[N−1−j] = Ψ[j]) first, antisymmetric ones after
-        "n_symmetric",  # how many columns of Ψ are mirror-symmetric
+        "fastening_basis",  # (n_fastenings, n_distinct): the distinct columns Ψ of Φ
         "fold_index",  # (n_modes,) column of Ψ equal to ± this mode's column (−1: zero)
         "fold_sign",  # (n_modes,) that sign
         "gram_rows",  # sparse Φᵀ·Φ over the fastenings: rows, cols, values
@@ -98,15 +96,12 @@ Model = namedtuple(
         "fastenings_per_slab",
         "slab_start",
         "slab_n_modes",
-        "slab_k",  # (n_slab_modes,)
-        "slab_c",
         "slab_shapes",  # (n_fastenings, 2, n_slab_modes) under the left and right rail
+        "slab_shapes_t",  # (n_slab_modes, 2·fps): one slab's shapes, column 2l + rail
         "slab_gram",  # (n_slab_modes, n_slab_modes): Σ over one slab's support points of Sᵀ·S
         "slab_lat_start",
         "mortar_k",
         "mortar_c",
-        "slab_lat_k",
-        "slab_lat_c",
     ],
 )
 
@@ -169,8 +164,8 @@ def assemble(
         const_force[row[Z]] = -body.mass_kg * GRAVITY_M_S2
         long_mass[row[X]] = body.mass_kg
 
-    rail_k = np.zeros((3, n_modes))
-    rail_c = np.zeros((3, n_modes))
+    track_k = np.zeros(n)
+    track_c = np.zeros(n)
     zeta = track.rail.modal_damping_ratio
     for d, (m_modal, k_modal) in enumerate(
         (
@@ -179,10 +174,11 @@ def assemble(
             (rails.inertia_torsion_kg_m2, rails.stiffness_torsion_n_m),
         )
     ):
-        rail_k[d] = k_modal
-        rail_c[d] = 2 * zeta * np.sqrt(k_modal * m_modal)
         for r in RAILS:
-            mass[index_slice(index, f"rail-{r}-{DIRECTIONS[d]}")] = m_modal
+            block = index_slice(index, f"rail-{r}-{DIRECTIONS[d]}")
+            mass[block] = m_modal
+            track_k[block] = k_modal
+            track_c[block] = 2 * zeta * np.sqrt(k_modal * m_modal)
 
     slab_start, _ = index.track_blocks["slab-vertical"]
     mass[index_slice(index, "slab-vertical")] = 1.0
@@ -193,9 +189,6 @@ def assemble(
     x_fast = (np.arange(n_fast) + 0.5) * spacing
     fastening_shapes = np.ascontiguousarray(mode_shapes(n_h, track.period_m, x_fast))
     basis_columns, fold_index, fold_sign = fold_aliased_columns(fastening_shapes)
-    basis, fold_index, n_symmetric = order_by_mirror_symmetry(
-        fastening_shapes[:, basis_columns], fold_index
-    )
     gram = fastening_shapes.T @ fastening_shapes
     gram[np.abs(gram) < 1e-9 * n_fast] = 0.0
     gram_rows, gram_cols = np.nonzero(gram)
@@ -215,8 +208,16 @@ def assemble(
         slab_shapes[j, 0] = shapes_left[j % fps]
         slab_shapes[j, 1] = shapes_right[j % fps]
     omega_slab = 2 * math.pi * slab.frequencies_hz
-    slab_k = np.tile(omega_slab**2, track.slabs)
-    slab_c = np.tile(2 * track.slab.modal_damping_ratio * omega_slab, track.slabs)
+    track_k[index_slice(index, "slab-vertical")] = np.tile(omega_slab**2, track.slabs)
+    track_c[index_slice(index, "slab-vertical")] = np.tile(
+        2 * track.slab.modal_damping_ratio * omega_slab, track.slabs
+    )
+    # lateral supports of each slab: one per fastening and rail
+    track_k[index_slice(index, "slab-lateral")] = 2 * fps * track.slab.lateral_stiffness_n_m
+    track_c[index_slice(index, "slab-lateral")] = 2 * fps * track.slab.lateral_damping_n_s_m
+    slab_shapes_t = np.empty((n_sm, 2 * fps))
+    slab_shapes_t[:, 0::2] = shapes_left.T
+    slab_shapes_t[:, 1::2] = shapes_right.T
 
     table = suspension_table(vehicle, bodies)
     ws_body = np.array([i for i, b in enumerate(bodies) if b.kind == "wheelset"], dtype=np.int64)
@@ -272,8 +273,8 @@ def assemble(
         period=track.period_m,
         n_modes=n_modes,
         rail_start=index.track_blocks["rail-left-vertical"][0],
-        rail_k=rail_k,
-        rail_c=rail_c,
+        track_k=track_k[index.n_vehicle :],
+        track_c=track_c[index.n_vehicle :],
         pad_k=np.array(
             [
                 fast.stiffness_vertical_n_m,
@@ -289,8 +290,7 @@ def assemble(
             ]
         ),
         fastening_shapes=fastening_shapes,
-        fastening_basis=np.ascontiguousarray(basis),
-        n_symmetric=n_symmetric,
+        fastening_basis=np.ascontiguousarray(fastening_shapes[:, basis_columns]),
         fold_index=fold_index,
         fold_sign=fold_sign,
         gram_rows=gram_rows.astype(np.int64),
@@ -300,15 +300,12 @@ def assemble(
         fastenings_per_slab=fps,
         slab_start=slab_start,
         slab_n_modes=n_sm,
-        slab_k=slab_k,
-        slab_c=slab_c,
         slab_shapes=slab_shapes,
+        slab_shapes_t=slab_shapes_t,
         slab_gram=shapes_left.T @ shapes_left + shapes_right.T @ shapes_right,
         slab_lat_start=slab_lat_start,
         mortar_k=s.mortar_stiffness_n_m,
         mortar_c=s.mortar_damping_n_s_m,
-        slab_lat_k=s.lateral_stiffness_n_m,
-        slab_lat_c=s.lateral_damping_n_s_m,
     )
     return AssembledModel(model, index, rails, slab, vehicle, track, contact)
 
@@ -340,22 +337,3 @@ def fold_aliased_columns(shapes: np.ndarray) -> tuple[list[int], np.ndarray, np.
             distinct.append(k)
             index[k], sign[k] = len(distinct) - 1, 1.0
     return distinct, index, sign
-
-
-def order_by_mirror_symmetry(
-    basis: np.ndarray, fold_index: np.ndarray
-) -> tuple[np.ndarray, np.ndarray, int]:
-    """Reorder the columns of ``basis`` so that those with Ψ[N−1−j] = Ψ[j] come first and
-    those with Ψ[N−1−j] = −Ψ[j] after (fastenings at (j + ½)·d on the ring make every
-    cosine symmetric and every sine antisymmetric); remap ``fold_index``. Raises if a
-    column is neither."""
-    mirrored = basis[::-1]
-    symmetric = [u for u in range(basis.shape[1]) if np.allclose(mirrored[:, u], basis[:, u])]
-    anti = [u for u in range(basis.shape[1]) if np.allclose(mirrored[:, u], -basis[:, u])]
-    if len(symmetric) + len(anti) != basis.shape[1]:
-        raise ValueError("fastening mode columns are not mirror-(anti)symmetric")
-    order = symmetric + anti
-    new_position = np.empty(len(order), dtype=np.int64)
-    new_position[order] = np.arange(len(order))
-    remapped = np.where(fold_index >= 0, new_position[np.maximum(fold_index, 0)], -1)
-    return basis[:, order], remapped.astype(np.int64), len(symmetric)

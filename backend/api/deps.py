@@ -13,16 +13,16 @@ from backend.security import require
 from backend.services.health import HealthPolicy
 
 
-def sessions(request: Request) -> sessionmaker[Session]:
+async def sessions(request: Request) -> sessionmaker[Session]:
     """The app's session factory (one transaction per ``with transaction(...)``)."""
     return request.app.state.sessions
 
 
-def settings(request: Request) -> Settings:
+async def settings(request: Request) -> Settings:
     return request.app.state.settings
 
 
-def health_policy(request: Request) -> HealthPolicy:
+async def health_policy(request: Request) -> HealthPolicy:
     return request.app.state.health_policy
 
 

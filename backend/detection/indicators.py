@@ -29,8 +29,10 @@ log10(n_tests * C / alpha), Bonferroni-corrected for the combs scanned and for t
 (defect, band) pairs tried in the decision, so a noise window raises an alarm with
 probability at most alpha. ``margin`` = score / threshold.
 
-Everything is vectorised over the B candidate bands of a window (axis 0 of the arrays), so
-trying many bands costs little more than trying one.
+Everything is vectorised over the B candidate bands, the C candidate combs and the J lines
+of all families at once (arrays (B, C, J)), so trying many bands and combs costs a few
+array operations, not a loop; the index tables of the lines, which depend only on the
+families' harmonics and sidebands, are cached.
 
 A line that something else explains is no evidence of a defect: a line within two bins of a
 shaft harmonic k * f_shaft (unbalance, misalignment and looseness modulate at those), or of a
@@ -40,16 +42,19 @@ for a 6205 bearing), is reported with ``shared=True`` and left out of the score.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.lib.stride_tricks import sliding_window_view
 
 from backend.detection.envelope import EnvelopeSpectra
 
 MIN_NEIGHBOURS = 20
 SHARED_BINS = 2.0
 LOG_FACTORIAL = np.array([math.lgamma(i + 1.0) for i in range(256)])
+SIDEBAND_SHIFTS = np.array([-1.0, 0.0, 1.0])
 
 
 @dataclass(frozen=True)
@@ -108,6 +113,62 @@ class LineFamily:
         return [(h, s) for h in self.harmonics for s in self.sidebands]
 
 
+@dataclass(frozen=True, eq=False)
+class LineTable:
+    """Index arrays of the J lines of some families, family after family (read-only).
+
+    ``family[j]``, ``harmonic[j]`` and ``sideband[j]`` describe line j; ``partner[j]`` is the
+    column of the mirror sideband (h, -s) (j itself for s = 0); ``member`` (J, F) is 1 where
+    line j belongs to family f, ``counts`` the same with 1/2 for a member of a sideband pair
+    (a pair counts as one line), so ``x @ member`` sums x over each family's lines.
+    """
+
+    lines: tuple[tuple[str, int, int], ...]
+    family: np.ndarray
+    harmonic: np.ndarray
+    sideband: np.ndarray
+    partner: np.ndarray
+    member: np.ndarray
+    counts: np.ndarray
+
+
+def _read_only(*arrays: np.ndarray) -> None:
+    for a in arrays:
+        a.flags.writeable = False
+
+
+@functools.lru_cache(maxsize=16)
+def line_table(layout: tuple[tuple[str, tuple[int, ...], tuple[int, ...]], ...]) -> LineTable:
+    """The ``LineTable`` of families given as (name, harmonics, sidebands), cached."""
+    lines = tuple((name, h, s) for name, hs, ss in layout for h in hs for s in ss)
+    sizes = [len(hs) * len(ss) for _, hs, ss in layout]
+    index = {line: j for j, line in enumerate(lines)}
+    partner = np.array([index.get((name, h, -s), j) for j, (name, h, s) in enumerate(lines)])
+    family = np.repeat(np.arange(len(layout)), sizes)
+    member = (family[:, None] == np.arange(len(layout))).astype(float)
+    weight = np.where(partner == np.arange(len(lines)), 1.0, 0.5)
+    table = LineTable(
+        lines=lines,
+        family=family,
+        harmonic=np.array([line[1] for line in lines], dtype=float),
+        sideband=np.array([line[2] for line in lines], dtype=float),
+        partner=partner,
+        member=member,
+        counts=member * weight[:, None],
+    )
+    _read_only(table.family, table.harmonic, table.sideband, table.partner)
+    _read_only(table.member, table.counts)
+    return table
+
+
+@functools.lru_cache(maxsize=64)
+def comb_grid(n_combs: int, slip: float) -> np.ndarray:
+    """Relative fundamentals f'/f_d of the ``n_combs`` candidate combs, 1 - slip .. 1 + slip."""
+    relative = 1 + slip * np.linspace(-1, 1, n_combs) if slip > 0 else np.ones(1)
+    relative.flags.writeable = False
+    return relative
+
+
 def log_tail_median_ratio(s: np.ndarray, n: int) -> np.ndarray:
     """ln P(X > s M), X ~ Exp(1), M the k-th (k = ceil(n/2)) order statistic of n iid Exp(1).
 
@@ -128,14 +189,16 @@ def log_tail_median_ratio(s: np.ndarray, n: int) -> np.ndarray:
 def log_chi2_sf_even(x: np.ndarray, j: np.ndarray) -> np.ndarray:
     """ln P(chi2 with 2j degrees of freedom > x), exactly, for integer j >= 1:
     P = exp(-x/2) sum_{i<j} (x/2)^i / i!, summed in the log domain (no underflow)."""
-    half = np.maximum(np.asarray(x, dtype=float), 1e-300)[..., None] / 2
+    half = np.maximum(np.asarray(x, dtype=float), 1e-300) / 2
+    j = np.asarray(j)
     n_terms = max(int(np.max(j)), 1)
-    i = np.arange(n_terms)
-    terms = i * np.log(half) - LOG_FACTORIAL[:n_terms]
-    terms = np.where(i < np.asarray(j)[..., None], terms, -np.inf)
-    terms[..., 0] = 0.0
-    top = terms.max(axis=-1)
-    return top + np.log(np.exp(terms - top[..., None]).sum(axis=-1)) - half[..., 0]
+    # the terms on the leading axis: numpy reduces a short leading axis far faster than a
+    # short trailing one
+    i = np.arange(n_terms).reshape((n_terms,) + (1,) * half.ndim)
+    terms = np.where(i < j, i * np.log(half) - LOG_FACTORIAL[:n_terms].reshape(i.shape), -np.inf)
+    terms[0] = 0.0
+    top = terms.max(axis=0)
+    return top + np.log(np.exp(terms - top).sum(axis=0)) - half
 
 
 def _log_tail_of_two(log_p: np.ndarray) -> np.ndarray:
@@ -154,16 +217,13 @@ def _floors(
     reach = max(MIN_NEIGHBOURS, 4 * math.ceil(float(half_bins.max(initial=0.0))))
     size = 2 * reach + 1
     n_bands = power.shape[0]
-    valid = (centre_bins - half_bins >= 1)[None, :] & (
-        (centre_bins + half_bins + 1)[None, :] < lengths[:, None]
-    )
+    valid = (centre_bins - half_bins >= 1) & (centre_bins + half_bins + 1 < lengths[:, None])
     valid &= (lengths > size + 1)[:, None]
     if power.shape[1] <= size:
         return np.ones((n_bands, centre_bins.size)), size, valid & False
     last = np.maximum(lengths - size, 1)[:, None]
-    start = np.clip(np.rint(centre_bins).astype(int)[None, :] - reach, 1, last)
-    offsets = (np.arange(n_bands) * power.shape[1])[:, None, None]
-    gathered = power.ravel()[offsets + start[:, :, None] + np.arange(size)]
+    start = np.clip(np.rint(centre_bins).astype(int) - reach, 1, last)
+    gathered = sliding_window_view(power, size, axis=1)[np.arange(n_bands)[:, None], start]
     floors = np.partition(gathered, reach, axis=2)[:, :, reach]
     return np.where(valid, np.maximum(floors, 1e-300), 1.0), size, valid
 
@@ -173,100 +233,74 @@ class CombScan:
     """Per-line evidence of every candidate comb in every band, for several families.
 
     Candidate c puts the fundamental of family F at ``F.fault_hz * relative[c]``; column j is
-    line ``lines[j]`` = (family name, harmonic, sideband), the columns of a family contiguous
-    from ``starts[f]``. Arrays are (B bands, C combs, J lines), (B, J) or (C, J).
+    line ``table.lines[j]`` = (family name, harmonic, sideband). ``positions`` (C, J) are the lines in SES bins,
+    ``lower`` (C, J) the lower of the two bins each line reads; ``ratio`` (B, C, J) the
+    larger bin over the floor, ``line_log_p`` its ln p-value, ``log_p`` the same with a
+    sideband pair's members both set to the weaker one; ``valid`` (B, J) the lines inside
+    each band's SES (both members of a pair).
     """
 
     families: tuple[LineFamily, ...]
+    table: LineTable
     shaft_hz: float
     step_hz: float
     relative: np.ndarray
-    lines: tuple[tuple[str, int, int], ...]
-    starts: np.ndarray
+    power: np.ndarray
     positions: np.ndarray
-    found: np.ndarray
+    lower: np.ndarray
     ratio: np.ndarray
     log_p: np.ndarray
     line_log_p: np.ndarray
     valid: np.ndarray
     nominal_hz: np.ndarray
-    partner: np.ndarray
-    weight: np.ndarray
 
     def best_combs(self, counted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Best comb of each family in each band over its ``counted`` lines, and its ln
-        Fisher p-value, both (B, F). A sideband pair counts once (each member half).
-
-        A comb's p-value falls with its Fisher sum T and rises with its number of lines J, so
-        only the largest T for each J can win: the chi-square tail is evaluated for those.
-        """
-        counted = counted & counted[..., self.partner]
-        n_lines = np.rint(np.add.reduceat(counted * self.weight, self.starts, axis=2))
-        fisher = -2.0 * np.add.reduceat(np.where(counted, self.log_p, 0.0), self.starts, axis=2)
-        js = np.arange(1, max(int(n_lines.max()), 1) + 1)
-        per_j = np.where(n_lines[..., None] == js, fisher[..., None], -1.0).max(axis=1)
-        log_p = np.where(per_j >= 0, log_chi2_sf_even(per_j, np.broadcast_to(js, per_j.shape)), 0)
-        best_j = np.argmin(log_p, axis=-1)
-        score = np.where(n_lines == (best_j + 1)[:, None, :], fisher, -1.0)
-        best = np.argmax(score, axis=1)
-        return best, np.take_along_axis(log_p, best_j[..., None], axis=-1)[..., 0]
+        """Best comb of each family in each band over its ``counted`` (B, C, J) lines, and
+        its ln Fisher p-value, both (B, F); ties go to the first comb. A sideband pair counts
+        once (each member half)."""
+        t = self.table
+        counted = counted & counted[..., t.partner]
+        n_lines = np.rint(counted @ t.counts).astype(int)
+        fisher = np.where(counted, self.log_p, 0.0) @ (-2.0 * t.member)
+        log_p = np.where(n_lines > 0, log_chi2_sf_even(fisher, n_lines), 0.0)
+        best = np.argmin(log_p, axis=1)
+        return best, np.take_along_axis(log_p, best[:, None, :], axis=1)[:, 0, :]
 
 
 def scan(
     ses: EnvelopeSpectra, families: list[LineFamily], shaft_hz: float, slip: float
 ) -> CombScan:
     """Evidence of every line of every candidate comb in every band (module docstring)."""
+    table = line_table(tuple((f.name, f.harmonics, f.sidebands) for f in families))
     step = float(ses.frequency_hz[1])
     power = ses.power
-    lines = tuple((f.name, h, s) for f in families for h, s in f.lines())
-    sizes = [len(f.lines()) for f in families]
-    f_d = np.repeat([f.fault_hz for f in families], sizes)
-    h = np.array([line[1] for line in lines], dtype=float)
-    sb = np.array([line[2] for line in lines], dtype=float)
-    nominal = h * f_d + sb * shaft_hz
-    floors, n_floor, valid = _floors(
-        power, ses.lengths, nominal / step, (slip * h * f_d + step) / step
+    hf = table.harmonic * np.array([f.fault_hz for f in families])[table.family]
+    shift = table.sideband * shaft_hz
+    nominal = hf + shift
+    floors, n_floor, valid = _floors(power, ses.lengths, nominal / step, (slip * hf + step) / step)
+    relative = comb_grid(2 * math.ceil(slip * float(hf.max()) / step) + 1, slip)
+    positions = (relative[:, None] * hf + shift) / step
+    lower = np.clip(positions.astype(int), 0, power.shape[1] - 2)
+    peak = np.maximum(power[:, lower], power[:, lower + 1])
+    ratio = np.divide(
+        peak, floors[:, None, :], out=np.zeros_like(peak), where=valid[:, None, :]
     )
-    n_comb = 2 * math.ceil(slip * float(np.max(h * f_d)) / step) + 1
-    relative = 1 + slip * np.linspace(-1, 1, n_comb) if slip > 0 else np.ones(1)
-    positions = (relative[:, None] * (h * f_d)[None, :] + (sb * shaft_hz)[None, :]) / step
-    lo = np.clip(positions.astype(int), 0, power.shape[1] - 2)
-    below, above = power[:, lo], power[:, lo + 1]
-    found = lo[None, :, :] + (above > below)
-    ratio = np.maximum(below, above) / floors[:, None, :]
-    ratio = np.where(valid[:, None, :], ratio, 0.0)
     log_p = _log_tail_of_two(log_tail_median_ratio(ratio, n_floor))
-    log_p = np.where(valid[:, None, :], log_p, 0.0)
-    index = {line: j for j, line in enumerate(lines)}
-    partner = np.array([index.get((name, hh, -ss), j) for j, (name, hh, ss) in enumerate(lines)])
     return CombScan(
         families=tuple(families),
+        table=table,
         shaft_hz=shaft_hz,
         step_hz=step,
         relative=relative,
-        lines=lines,
-        starts=np.cumsum([0, *sizes[:-1]]),
+        power=power,
         positions=positions,
-        found=found,
+        lower=lower,
         ratio=ratio,
-        log_p=np.maximum(log_p, log_p[..., partner]),
+        log_p=np.maximum(log_p, log_p[..., table.partner]),
         line_log_p=log_p,
-        valid=valid & valid[:, partner],
+        valid=valid & valid[:, table.partner],
         nominal_hz=nominal,
-        partner=partner,
-        weight=np.where(partner == np.arange(len(lines)), 1.0, 0.5),
     )
-
-
-def _distance_to_comb(positions: np.ndarray, fundamental: np.ndarray, shaft: float) -> np.ndarray:
-    """Distance (bins) of each position to the nearest k * fundamental + s * shaft, s in -1..1.
-
-    ``positions`` is (C, J), ``fundamental`` (B,), all in bins; the result is (B, C, J).
-    """
-    g = fundamental[:, None, None, None]
-    shifted = positions[None, :, :, None] - np.array([-shaft, 0.0, shaft])
-    k = np.maximum(np.rint(shifted / g), 1)
-    return np.abs(shifted - k * g).min(axis=-1)
 
 
 @dataclass(frozen=True)
@@ -280,24 +314,39 @@ class Evaluation:
     n_combs: int
 
 
+@functools.lru_cache(maxsize=16)
+def _rival_columns(
+    table: LineTable, names: tuple[str, ...], competitors: tuple[tuple[str, str], ...]
+) -> tuple[np.ndarray, np.ndarray]:
+    """Columns of the families that have a competitor, and the competitor's family index."""
+    cols = [np.flatnonzero(table.family == names.index(name)) for name, _ in competitors]
+    rivals = [np.full(c.size, names.index(rival)) for c, (_, rival) in zip(cols, competitors)]
+    return np.concatenate(cols), np.concatenate(rivals)
+
+
 def evaluate(evidence: CombScan, competitors: dict[str, str]) -> Evaluation:
     """Best comb of each family in each band; a family named in ``competitors`` loses the
-    lines near its competitor's best comb, and every family the lines near shaft harmonics."""
-    names = [f.name for f in evidence.families]
-    shaft_bins = evidence.shaft_hz / evidence.step_hz
-    near_shaft = np.abs(evidence.positions - shaft_bins * np.rint(evidence.positions / shaft_bins))
-    shared = np.broadcast_to(near_shaft <= SHARED_BINS, evidence.log_p.shape).copy()
-    best_plain, _ = evidence.best_combs(evidence.valid[:, None, :] & ~shared)
-    ends = [*evidence.starts[1:], len(evidence.lines)]
-    for name, rival in competitors.items():
-        f, r = names.index(name), names.index(rival)
-        cols = slice(evidence.starts[f], ends[f])
-        fundamental = evidence.families[r].fault_hz * evidence.relative[best_plain[:, r]]
-        distance = _distance_to_comb(
-            evidence.positions[:, cols], fundamental / evidence.step_hz, shaft_bins
-        )
-        shared[:, :, cols] |= distance <= SHARED_BINS
-    best, log_p = evidence.best_combs(evidence.valid[:, None, :] & ~shared)
+    lines near its competitor's best comb, and every family the lines near shaft harmonics.
+
+    A line is near a comb of fundamental g when within ``SHARED_BINS`` of some
+    k * g + s * f_shaft, k >= 1, s in -1..1.
+    """
+    step = evidence.step_hz
+    shaft_bins = evidence.shaft_hz / step
+    positions = evidence.positions
+    near_shaft = np.abs(positions - shaft_bins * np.rint(positions / shaft_bins)) <= SHARED_BINS
+    shared = np.broadcast_to(near_shaft, evidence.log_p.shape).copy()
+    valid = evidence.valid[:, None, :]
+    best_plain, _ = evidence.best_combs(valid & ~shared)
+    names = tuple(f.name for f in evidence.families)
+    cols, rivals = _rival_columns(evidence.table, names, tuple(competitors.items()))
+    fault_hz = np.array([f.fault_hz for f in evidence.families])
+    g = (fault_hz[rivals] * evidence.relative[best_plain[:, rivals]] / step)[:, None, :]
+    # (3, B, C, K): the sideband shift on the leading axis, where numpy reduces fast
+    shifted = positions[None, None, :, cols] - (SIDEBAND_SHIFTS * shaft_bins)[:, None, None, None]
+    k = np.maximum(np.rint(shifted / g), 1)
+    shared[:, :, cols] |= np.abs(shifted - k * g).min(axis=0) <= SHARED_BINS
+    best, log_p = evidence.best_combs(valid & ~shared)
     return Evaluation(best=best, log_p=log_p, shared=shared, n_combs=evidence.relative.size)
 
 
@@ -314,36 +363,37 @@ def build_indicators(
     corrections = n_tests * evaluation.n_combs
     threshold = math.log10(corrections / alpha)
     warning = math.log10(corrections / alpha_warning)
-    ends = [*evidence.starts[1:], len(evidence.lines)]
+    t = evidence.table
+    comb = evaluation.best[band]
+    # every line of the band read at its own family's best comb
+    at = (comb[t.family], np.arange(t.family.size))
+    lower = evidence.lower[at]
+    power = evidence.power[band]
+    found = ((lower + (power[lower + 1] > power[lower])) * evidence.step_hz).tolist()
+    ratio = evidence.ratio[band][at].tolist()
+    p_value = np.exp(evidence.line_log_p[band][at]).tolist()
+    shared = evaluation.shared[band][at].tolist()
+    valid = evidence.valid[band].tolist()
+    nominal = evidence.nominal_hz.tolist()
+    peaks: list[list[HarmonicPeak]] = [[] for _ in evidence.families]
+    for j, (_, h, s) in enumerate(t.lines):
+        if valid[j]:
+            peaks[t.family[j]].append(
+                HarmonicPeak(h, s, nominal[j], found[j], ratio[j], p_value[j], shared[j])
+            )
     out = {}
     for f, family in enumerate(evidence.families):
-        c = int(evaluation.best[band, f])
         score = -float(evaluation.log_p[band, f]) / math.log(10)
-        cols = np.arange(evidence.starts[f], ends[f])
-        cols = cols[evidence.valid[band, cols]]
-        rows = zip(
-            [evidence.lines[j] for j in cols],
-            evidence.nominal_hz[cols].tolist(),
-            (evidence.found[band, c, cols] * evidence.step_hz).tolist(),
-            evidence.ratio[band, c, cols].tolist(),
-            np.exp(evidence.line_log_p[band, c, cols]).tolist(),
-            evaluation.shared[band, c, cols].tolist(),
-            strict=True,
-        )
-        peaks = tuple(
-            HarmonicPeak(line[1], line[2], nominal, found, ratio, p, shared)
-            for line, nominal, found, ratio, p, shared in rows
-        )
         out[family.name] = Indicator(
             name=family.name,
             frequency_hz=family.fault_hz,
-            fundamental_hz=family.fault_hz * float(evidence.relative[c]),
+            fundamental_hz=family.fault_hz * float(evidence.relative[comb[f]]),
             score=score,
             threshold=threshold,
             warning_threshold=warning,
             margin=score / threshold,
             exceeded=score > threshold,
             p_value=min(1.0, corrections * 10.0**-score),
-            peaks=peaks,
+            peaks=tuple(peaks[f]),
         )
     return out

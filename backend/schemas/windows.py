@@ -35,7 +35,7 @@ class WindowMeta(BaseModel):
         return self
 
 
-WINDOW_EXAMPLE = {
+WINDOW_EXAMPLE: dict[str, Any] = {
     "window_id": "5f0c1b8e-3a52-4c1e-9f0e-2b8c3d4e5f60",
     "axlebox_id": "T01-C1-B1-A1-L",
     "recorded_at": "2026-12-12T06:00:00Z",

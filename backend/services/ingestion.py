@@ -2,10 +2,12 @@
 
 1. :func:`store_window` writes the window with its raw samples (validated before);
 2. :func:`record_diagnosis` writes diagnosis, features and spectra and updates health and
-   alarms; it is idempotent per window id.
+   alarms. :func:`diagnose_stored_window` runs it for a stored window, idempotently per
+   window id (what a queue worker calls).
 
 Inline mode (:func:`ingest_window`) diagnoses first, off the event loop and without holding a
 database lock, then runs both steps in one transaction, so a rejected window changes nothing.
+Re-sending a window id returns the stored result and writes nothing.
 """
 
 from __future__ import annotations
@@ -16,11 +18,11 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import datetime, timedelta
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 from pydantic import ValidationError
-from sqlalchemy import insert, select, update
+from sqlalchemy import CursorResult, insert, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -158,8 +160,8 @@ def run_detection(
 def insert_row(session: Session, row: Base) -> None:
     """INSERT a fully populated new row with one Core statement, without the ORM unit of work
     (the ingestion hot path); the object stays a transient, read-only record."""
-    table = row.__table__
-    session.execute(insert(table), [{c.key: getattr(row, c.key) for c in table.columns}])
+    columns = row.__table__.columns
+    session.execute(insert(type(row)), [{c.key: getattr(row, c.key) for c in columns}])
 
 
 def store_window(session: Session, data: WindowData, bearing_id: int, shaft_hz: float) -> Window:
@@ -349,4 +351,4 @@ def purge_raw_samples(session: Session, retention_days: int, now: datetime | Non
         .where(Window.received_at < cutoff, Window.samples.is_not(None))
         .values(samples=None)
     )
-    return int(result.rowcount or 0)
+    return int(cast(CursorResult, result).rowcount)

@@ -154,7 +154,7 @@ def shipped_fleet_names() -> list[str]:
 def load_fleet(name_or_path: str | Path) -> Fleet:
     """Read a fleet file: a shipped fleet by name (``demo``) or a ``.toml``/``.json`` path."""
     path = Path(name_or_path)
-    if path.suffix in FLEET_SUFFIXES or path.exists():
+    if path.suffix in FLEET_SUFFIXES or path.is_file():
         if not path.is_file():
             raise FleetFileError(f"fleet file {path} does not exist")
         text, source = path.read_text(encoding="utf-8"), str(path)

@@ -29,9 +29,10 @@ from simulator.worker.schedule import planned_windows
 
 log = logging.getLogger("axlewatch.worker")
 
-# Per car, in the shared counters array: windows simulated, run time simulated (s), done flag.
-SIMULATED, RUN_S, DONE = range(3)
-N_COUNTERS = 3
+# Per car, in the shared counters array: windows simulated, run time simulated (s), done
+# flag, and the POSIX time at which the next window to simulate is due.
+SIMULATED, RUN_S, DONE, NEXT_DUE = range(4)
+N_COUNTERS = 4
 STOP_POLL_S = 0.2
 
 
@@ -85,6 +86,8 @@ def produce(plan: ProductionPlan, stop: threading.Event, counters: Any) -> None:
     try:
         for planned in planned_windows(fleet, plan.start_index):
             due = clock.posix_s(planned.t0_s + sensor.window_s)
+            for unit in plan.units:
+                counters[unit.index * N_COUNTERS + NEXT_DUE] = due
             if clock.realtime and not wait_until(due - plan.lookahead_s, stop):
                 return
             for unit in plan.units:

@@ -27,7 +27,7 @@ class Snapshot:
     """The state of a run at one moment."""
 
     simulated: int  # axlebox windows simulated
-    run_s: float  # run time simulated (s)
+    run_s: float  # run time simulated by every car since this start (s)
     wall_s: float  # wall time since the start (s)
     sent: int
     duplicates: int
@@ -38,7 +38,7 @@ class Snapshot:
 
 
 def progress_line(s: Snapshot) -> str:
-    """``simulated 96 windows (run 120 s in 31 s wall, 3.9× real time) | sent 88 ...``."""
+    """``simulated 96 windows (run 120 s in 31 s wall, 3.87× real time) | sent 88 ...``."""
     ratio = s.run_s / s.wall_s if s.wall_s > 0 else 0.0
     line = (
         f"simulated {s.simulated} windows (run {s.run_s:.0f} s in {s.wall_s:.0f} s wall, "

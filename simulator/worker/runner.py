@@ -23,7 +23,9 @@ from simulator.worker.disk_queue import SUFFIX, DiskQueue
 from simulator.worker.fleet import Fleet
 from simulator.worker.pacing import RunClock
 from simulator.worker.production import (
+    DONE,
     N_COUNTERS,
+    NEXT_DUE,
     RUN_S,
     SIMULATED,
     CarUnit,
@@ -32,6 +34,7 @@ from simulator.worker.production import (
     queue_dir,
 )
 from simulator.worker.progress import DeliveryStats, Snapshot, progress_line
+from simulator.worker.run_state import resume_or_start
 from simulator.worker.sender import StopSignal, deliver
 
 log = logging.getLogger("axlewatch.worker")
@@ -96,14 +99,13 @@ def count_queued(units: list[CarUnit]) -> int:
 
 
 def production_plans(
-    fleet: Fleet, options: WorkerOptions, units: list[CarUnit]
+    fleet: Fleet, options: WorkerOptions, units: list[CarUnit], clock: RunClock, start_index: int
 ) -> list[ProductionPlan]:
     """One plan per process: ``processes`` (default: the cores) capped at the car count."""
     n = max(1, min(options.processes or os.cpu_count() or 1, len(units)))
-    clock = RunClock.start(fleet.duration_s, realtime=not options.fast)
     per_car = max(1, options.max_queued // len(units))
     return [
-        ProductionPlan(fleet, clock, tuple(units[k::n]), per_car, options.lookahead_s)
+        ProductionPlan(fleet, clock, tuple(units[k::n]), per_car, options.lookahead_s, start_index)
         for k in range(n)
     ]
 
@@ -117,6 +119,8 @@ class Run:
         self.stats = DeliveryStats()
         self.units = car_units(fleet, options.queue_root)
         self.counters = mp.get_context("spawn").RawArray("d", N_COUNTERS * len(self.units))
+        self.clock: RunClock | None = None
+        self.start_run_s = 0.0
         self.client = BackendClient(
             options.backend_url,
             options.api_key,
@@ -125,11 +129,16 @@ class Run:
             on_retry=lambda reason: self.stats.add("retries"),
         )
 
+    def simulated_run_s(self) -> float:
+        """Run time up to which every car has been simulated (s)."""
+        values = list(self.counters)
+        return min((values[u.index * N_COUNTERS + RUN_S] for u in self.units), default=0.0)
+
     def snapshot(self) -> Snapshot:
         values = list(self.counters)
         return Snapshot(
             simulated=int(sum(values[u.index * N_COUNTERS + SIMULATED] for u in self.units)),
-            run_s=max((values[u.index * N_COUNTERS + RUN_S] for u in self.units), default=0.0),
+            run_s=max(0.0, self.simulated_run_s() - self.start_run_s),
             wall_s=time.monotonic() - self.started,
             sent=self.stats.sent,
             duplicates=self.stats.duplicates,
@@ -155,7 +164,17 @@ def run_worker(fleet: Fleet, options: WorkerOptions, signals: StopSignal) -> Run
         queues = [DiskQueue(u.queue_dir, per_car) for u in run.units]
         simulation = None
         if not options.drain_only:
-            plans = production_plans(fleet, options, run.units)
+            run.clock, start_index = resume_or_start(
+                fleet, options.queue_root, realtime=not options.fast
+            )
+            run.start_run_s = start_index * fleet.sensor.period_s
+            if start_index:
+                log.info(
+                    "resuming the run at t = %.0f s (it started at %s)",
+                    run.start_run_s,
+                    run.clock.iso(0.0),
+                )
+            plans = production_plans(fleet, options, run.units, run.clock, start_index)
             simulation = SimulationProcesses(plans, run.counters)
             log.info(
                 "%d simulation process(es) for %d car(s), %s",
@@ -212,6 +231,7 @@ def watch(
         if time.monotonic() >= next_report:
             log.info("%s", progress_line(run.snapshot()))
             next_report += options.progress_s
+            warn_if_behind(run)
         signals.abort.wait(0.1)
     signals.abort.set()
     for sender in senders:
@@ -219,3 +239,22 @@ def watch(
     if simulation:
         simulation.stop()
     log.info("%s", progress_line(run.snapshot()))
+
+
+def warn_if_behind(run: Run) -> None:
+    """In real time, say so when a window due over 3 periods ago is not simulated yet."""
+    if run.clock is None or not run.clock.realtime:
+        return
+    values = list(run.counters)
+    pending = [
+        values[u.index * N_COUNTERS + NEXT_DUE]
+        for u in run.units
+        if not values[u.index * N_COUNTERS + DONE] and values[u.index * N_COUNTERS + NEXT_DUE]
+    ]
+    lag = time.time() - min(pending, default=float("inf"))
+    if lag > 3 * run.fleet.sensor.period_s:
+        log.warning(
+            "the simulation is %.0f s behind real time: this machine cannot simulate this "
+            "fleet in real time (fewer trains or cars, a longer period_s, or --fast)",
+            lag,
+        )

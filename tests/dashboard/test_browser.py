@@ -192,7 +192,7 @@ def test_new_windows_appear_without_reloading(
     with fleet.http(fleet.ingest_key) as http:
         fleet_data.register_train(http, "T02", cars=1)
         n = int(0.5 * recording.sample_rate_hz)
-        for j in range(3):
+        for j in range(5):  # 3 consecutive alarm windows raise the alarm; 5 leave a margin
             fleet_data.post_window(
                 http,
                 "T02-C1-B2-A2-R",

@@ -141,21 +141,23 @@ def test_trend_of_no_points_says_so() -> None:
 
 
 def test_waterfall_is_in_db_below_the_peak_with_markers() -> None:
-    amplitude = [[1.0, 2.0, 4.0], [0.5, 8.0, 1.0]]
+    amplitude = [[99.0, 1.0, 2.0, 4.0], [99.0, 0.5, 8.0, 1.0]]
     waterfall = {
         "times": ["2026-12-12T06:00:00Z", "2026-12-12T07:00:00Z"],
         "window_ids": ["a", "b"],
-        "frequency_hz": [0.0, 80.0, 160.0],
+        "frequency_hz": [0.0, 40.0, 80.0, 160.0],
         "amplitude": amplitude,
         "markers": [{"name": "BPFO", "order": 3.245, "frequency_hz": 81.1}],
     }
     fig = figures.waterfall_figure(waterfall)
     heatmap = fig["data"][0]
+    assert heatmap["x"] == [40.0, 80.0, 160.0]  # 0 Hz (the mean power) left out
     z = np.asarray(heatmap["z"])
     assert z.shape == (2, 3)
     assert z.max() == pytest.approx(0.0)
     assert z[0, 0] == pytest.approx(10 * np.log10(1 / 8), abs=0.05)
     assert heatmap["y"] == ["2026-12-12 06:00:00", "2026-12-12 07:00:00"]
+    assert fig["layout"]["yaxis"]["type"] == "category"
     assert fig["layout"]["shapes"][0]["x0"] == 81.1
     assert fig["layout"]["annotations"][0]["text"] == "BPFO"
 
@@ -177,4 +179,13 @@ def test_rounding_keeps_significant_digits() -> None:
         0.000123,
         0.0,
         -1.23,
+    ]
+
+
+def test_waterfall_rows_get_distinct_labels() -> None:
+    times = ["2026-12-12T06:00:00.1Z", "2026-12-12T06:00:00.2Z", "2026-12-12T06:00:01Z"]
+    assert figures.row_labels(times) == [
+        "2026-12-12 06:00:00",
+        "2026-12-12 06:00:00′",
+        "2026-12-12 06:00:01",
     ]

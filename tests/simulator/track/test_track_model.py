@@ -78,23 +78,45 @@ def test_points_off_the_slab_are_rejected() -> None:
 
 
 def dense_track_matrices(assembled) -> tuple[np.ndarray, np.ndarray]:
-    """K and C of the track assembled independently: pads, mortar, modal terms."""
+    """K and C of the track assembled independently, from the parameters and the mode
+    shapes at the fastenings: modal terms, every pad and mortar point, lateral supports."""
     m = assembled.model
+    track = assembled.track
+    rails = assembled.rails
     n = assembled.n_state
     k_mat = np.zeros((n, n))
     c_mat = np.zeros((n, n))
     n_m = m.n_modes
     phi = m.fastening_shapes
-    fps = m.fastenings_per_slab
-    n_sm = m.slab_n_modes
+    fps = track.slab.fastenings_per_slab
+    n_sm = assembled.slab.n_modes
+    zeta = track.rail.modal_damping_ratio
+    modal = [
+        (rails.mass_vertical_kg, rails.stiffness_vertical_n_m),
+        (rails.mass_vertical_kg, rails.stiffness_lateral_n_m),
+        (rails.inertia_torsion_kg_m2, rails.stiffness_torsion_n_m),
+    ]
     for b in range(6):
+        mass, stiff = modal[b % 3]
         idx = m.rail_start + b * n_m + np.arange(n_m)
-        k_mat[idx, idx] += m.rail_k[b % 3]
-        c_mat[idx, idx] += m.rail_c[b % 3]
-    n_slab = m.slab_k.shape[0]
-    idx = m.slab_start + np.arange(n_slab)
-    k_mat[idx, idx] += m.slab_k
-    c_mat[idx, idx] += m.slab_c
+        k_mat[idx, idx] += stiff
+        c_mat[idx, idx] += 2 * zeta * np.sqrt(stiff * mass)
+    omega = 2 * math.pi * assembled.slab.frequencies_hz
+    for i in range(track.slabs):
+        idx = m.slab_start + i * n_sm + np.arange(n_sm)
+        k_mat[idx, idx] += omega**2
+        c_mat[idx, idx] += 2 * track.slab.modal_damping_ratio * omega
+    fast = track.fastening
+    pad_k = (
+        fast.stiffness_vertical_n_m,
+        fast.stiffness_lateral_n_m,
+        fast.stiffness_torsion_n_m_rad,
+    )
+    pad_c = (
+        fast.damping_vertical_n_s_m,
+        fast.damping_lateral_n_s_m,
+        fast.damping_torsion_n_m_s_rad,
+    )
     for j in range(phi.shape[0]):
         slab_i = j // fps
         for r in range(2):
@@ -106,21 +128,24 @@ def dense_track_matrices(assembled) -> tuple[np.ndarray, np.ndarray]:
                     g[m.slab_start + slab_i * n_sm + np.arange(n_sm)] = -m.slab_shapes[j, r]
                 elif d == 1:
                     g[m.slab_lat_start + slab_i] = -1.0
-                k_mat += m.pad_k[d] * np.outer(g, g)
-                c_mat += m.pad_c[d] * np.outer(g, g)
+                k_mat += pad_k[d] * np.outer(g, g)
+                c_mat += pad_c[d] * np.outer(g, g)
             s = np.zeros(n)
             s[m.slab_start + slab_i * n_sm + np.arange(n_sm)] = m.slab_shapes[j, r]
-            k_mat += m.mortar_k * np.outer(s, s)
-            c_mat += m.mortar_c * np.outer(s, s)
+            k_mat += track.slab.mortar_stiffness_n_m * np.outer(s, s)
+            c_mat += track.slab.mortar_damping_n_s_m * np.outer(s, s)
             lat = m.slab_lat_start + slab_i
-            k_mat[lat, lat] += m.slab_lat_k
-            c_mat[lat, lat] += m.slab_lat_c
+            k_mat[lat, lat] += track.slab.lateral_stiffness_n_m
+            c_mat[lat, lat] += track.slab.lateral_damping_n_s_m
     return k_mat, c_mat
 
 
 @pytest.mark.parametrize(
     "track",
-    [TrackParameters(), TrackParameters(slabs=5, slab=SlabParameters(length_m=5.6, fastenings_per_slab=9))],
+    [
+        TrackParameters(),
+        TrackParameters(slabs=5, slab=SlabParameters(length_m=5.6, fastenings_per_slab=9)),
+    ],
     ids=["48-fastenings", "45-fastenings"],
 )
 def test_compiled_track_forces_equal_the_dense_model(track: TrackParameters) -> None:

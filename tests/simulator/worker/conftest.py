@@ -100,12 +100,22 @@ class LiveBackend:
         return [w for box in boxes for w in self.window_ids(box["id"])]
 
 
-@pytest.fixture
-def live_backend(tmp_path: Path) -> Iterator[LiveBackend]:
-    """A running backend (baseline of 3 windows, alarms after 2 of 3) and its keys."""
+def running_backend(folder: Path) -> Iterator[LiveBackend]:
     backend = LiveBackend(
-        tmp_path, baseline_windows="3", health_consecutive="2", health_m="2", health_k="3"
+        folder, baseline_windows="3", health_consecutive="2", health_m="2", health_k="3"
     )
     backend.start()
     yield backend
     backend.stop()
+
+
+@pytest.fixture
+def live_backend(tmp_path: Path) -> Iterator[LiveBackend]:
+    """A running backend of its own (baseline of 3 windows, alarms after 2 of 3)."""
+    yield from running_backend(tmp_path)
+
+
+@pytest.fixture(scope="module")
+def shared_backend(tmp_path_factory: pytest.TempPathFactory) -> Iterator[LiveBackend]:
+    """One running backend for a whole module; tests that stop it start it again."""
+    yield from running_backend(tmp_path_factory.mktemp("backend"))

@@ -12,25 +12,30 @@ import uuid
 from pathlib import Path
 
 import numpy as np
+import pytest
 
+from simulator.worker.assets import train_body
 from simulator.worker.delivery import BackendClient, Outcome, RetryPolicy
 from simulator.worker.disk_queue import DiskQueue, SensorWindow
-from simulator.worker.fleet import parse_fleet
+from simulator.worker.fleet import Fleet, parse_fleet
 from simulator.worker.progress import DeliveryStats
-from simulator.worker.runner import register_fleet
+from simulator.worker.runner import FatalError, register_fleet
 from simulator.worker.sender import StopSignal, deliver
 
 from .conftest import LiveBackend
 
 FAST_RETRY = RetryPolicy(base_s=0.05, max_s=0.2, timeout_s=10.0)
-FLEET = parse_fleet(
-    {
-        "name": "F1",
-        "duration_s": 60,
-        "route": [{"accelerate_to_kmh": 300}],
-        "trains": [{"id": "T01"}],
-    }
-)
+
+
+def one_train_fleet(train_id: str) -> Fleet:
+    return parse_fleet(
+        {
+            "name": "F1",
+            "duration_s": 60,
+            "route": [{"accelerate_to_kmh": 300}],
+            "trains": [{"id": train_id}],
+        }
+    )
 
 
 def noise_windows(
@@ -52,9 +57,9 @@ def noise_windows(
     ]
 
 
-def registered_client(backend: LiveBackend, signals: StopSignal) -> BackendClient:
+def registered_client(backend: LiveBackend, signals: StopSignal, train_id: str) -> BackendClient:
     client = BackendClient(backend.url, backend.keys["ingest"], signals.abort, FAST_RETRY)
-    register_fleet(client, FLEET)
+    register_fleet(client, one_train_fleet(train_id))
     return client
 
 
@@ -65,29 +70,31 @@ def fill(path: Path, windows: list[SensorWindow]) -> DiskQueue:
     return queue
 
 
-def test_every_window_is_stored_once_in_order_and_a_resend_is_a_duplicate(
-    live_backend: LiveBackend, tmp_path: Path
+def test_every_window_is_stored_once_in_order_and_resends_are_idempotent(
+    shared_backend: LiveBackend, tmp_path: Path
 ) -> None:
     signals, stats = StopSignal(), DeliveryStats()
-    client = registered_client(live_backend, signals)
-    windows = noise_windows(5)
+    client = registered_client(shared_backend, signals, "T01")
+    windows = noise_windows(5, axlebox="T01-C1-B1-A1-L")
     queue = fill(tmp_path / "q", windows)
     deliver(queue, client, stats, signals, production_done=lambda: True)
     assert (stats.sent, stats.failed, stats.duplicates, len(queue)) == (5, 0, 0, 0)
-    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in windows]
+    assert shared_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in windows]
     assert client.post_window(windows[2]) is Outcome.DUPLICATE
-    assert len(live_backend.window_ids("T01-C1-B1-A1-L")) == 5
+    assert len(shared_backend.window_ids("T01-C1-B1-A1-L")) == 5
+    fleet = one_train_fleet("T01")
+    assert client.ensure("/api/v1/trains", train_body(fleet, fleet.trains[0])) == 200
     client.close()
 
 
 def test_backend_down_then_back_loses_nothing_and_keeps_the_order(
-    live_backend: LiveBackend, tmp_path: Path
+    shared_backend: LiveBackend, tmp_path: Path
 ) -> None:
     signals, stats = StopSignal(), DeliveryStats()
-    client = registered_client(live_backend, signals)
+    client = registered_client(shared_backend, signals, "T02")
     client.on_retry = lambda reason: stats.add("retries")
-    live_backend.stop()
-    windows = noise_windows(4)
+    shared_backend.stop()
+    windows = noise_windows(4, axlebox="T02-C1-B1-A1-L")
     queue = fill(tmp_path / "q", windows)
     sender = threading.Thread(target=deliver, args=(queue, client, stats, signals, lambda: True))
     sender.start()
@@ -95,52 +102,67 @@ def test_backend_down_then_back_loses_nothing_and_keeps_the_order(
     while stats.retries < 3 and time.monotonic() < deadline:
         time.sleep(0.05)
     assert stats.retries >= 3 and len(queue) == 4 and stats.sent == 0  # waiting, nothing lost
-    live_backend.start()
+    shared_backend.start()
     sender.join(60)
     assert not sender.is_alive()
     assert (stats.sent, len(queue)) == (4, 0)
-    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in windows]
+    assert shared_backend.window_ids("T02-C1-B1-A1-L") == [w.window_id for w in windows]
     client.close()
 
 
 def test_a_refused_window_is_set_aside_and_the_others_delivered(
-    live_backend: LiveBackend, tmp_path: Path
+    shared_backend: LiveBackend, tmp_path: Path
 ) -> None:
     signals, stats = StopSignal(), DeliveryStats()
-    client = registered_client(live_backend, signals)
-    good = noise_windows(2)
+    client = registered_client(shared_backend, signals, "T03")
+    good = noise_windows(2, axlebox="T03-C1-B1-A1-L")
     unknown = noise_windows(1, axlebox="T99-C1-B1-A1-L")
     queue = fill(tmp_path / "q", [good[0], *unknown, good[1]])
     deliver(queue, client, stats, signals, production_done=lambda: True)
     assert (stats.sent, stats.failed) == (2, 1)
     assert [p.name for p in (tmp_path / "q" / "failed").iterdir()] == ["000000000001.window"]
-    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in good]
+    assert shared_backend.window_ids("T03-C1-B1-A1-L") == [w.window_id for w in good]
     client.close()
 
 
 def test_a_stop_sends_what_is_due_and_discards_what_was_simulated_ahead(
-    live_backend: LiveBackend, tmp_path: Path
+    shared_backend: LiveBackend, tmp_path: Path
 ) -> None:
     signals, stats = StopSignal(), DeliveryStats()
-    client = registered_client(live_backend, signals)
-    due = noise_windows(2, due_at=time.time() - 1.0)
-    ahead = noise_windows(2, due_at=time.time() + 3600.0)
+    client = registered_client(shared_backend, signals, "T04")
+    due = noise_windows(2, time.time() - 1.0, "T04-C1-B1-A1-L")
+    ahead = noise_windows(2, time.time() + 3600.0, "T04-C1-B1-A1-L")
     queue = fill(tmp_path / "q", [*due, *ahead])
     signals.request_stop()
     deliver(queue, client, stats, signals, production_done=lambda: True)
     assert (stats.sent, stats.discarded, len(queue)) == (2, 2, 0)
-    assert live_backend.window_ids("T01-C1-B1-A1-L") == [w.window_id for w in due]
+    assert shared_backend.window_ids("T04-C1-B1-A1-L") == [w.window_id for w in due]
     client.close()
 
 
 def test_abort_while_the_backend_is_down_keeps_the_queue(
-    live_backend: LiveBackend, tmp_path: Path
+    shared_backend: LiveBackend, tmp_path: Path
 ) -> None:
     signals, stats = StopSignal(), DeliveryStats()
-    client = registered_client(live_backend, signals)
-    live_backend.stop()
-    queue = fill(tmp_path / "q", noise_windows(3))
+    client = registered_client(shared_backend, signals, "T05")
+    shared_backend.stop()
+    queue = fill(tmp_path / "q", noise_windows(3, axlebox="T05-C1-B1-A1-L"))
     threading.Timer(0.5, signals.abort.set).start()
     deliver(queue, client, stats, signals, production_done=lambda: True)
     assert (stats.sent, len(queue)) == (0, 3)
     client.close()
+    shared_backend.start()
+
+
+def test_a_key_the_backend_refuses_stops_the_registration_with_the_reason(
+    shared_backend: LiveBackend,
+) -> None:
+    signals = StopSignal()
+    client = BackendClient(shared_backend.url, "axw_000000000000_wrong", signals.abort, FAST_RETRY)
+    with pytest.raises(FatalError, match="HTTP 401"):
+        register_fleet(client, one_train_fleet("T06"))
+    read_only = BackendClient(shared_backend.url, shared_backend.keys["read"], signals.abort)
+    with pytest.raises(FatalError, match="HTTP 403"):
+        register_fleet(read_only, one_train_fleet("T06"))
+    client.close()
+    read_only.close()

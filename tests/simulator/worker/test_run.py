@@ -13,9 +13,11 @@ import subprocess
 import sys
 import time
 from collections.abc import Sequence
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 import tomli_w
 
@@ -72,11 +74,16 @@ def wait_for_windows(backend: LiveBackend, worker: WorkerProcess, n: int) -> Non
         time.sleep(0.2)
 
 
-def test_a_short_run_registers_its_assets_and_delivers_every_window_once(
+def test_a_run_registers_its_assets_and_delivers_every_window_once_through_an_outage(
     live_backend: LiveBackend, tmp_path: Path
 ) -> None:
-    worker = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=5.0), tmp_path)
+    worker = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=7.0), tmp_path)
+    wait_for_windows(live_backend, worker, 8)
+    live_backend.stop()
+    time.sleep(3.0)  # the simulation goes on, the windows wait on disk
+    live_backend.start()
     assert worker.wait() == 0, worker.log
+    assert "retrying" in worker.log
     train = live_backend.get("/api/v1/trains/T01")
     boxes = [
         box["id"]
@@ -86,37 +93,18 @@ def test_a_short_run_registers_its_assets_and_delivers_every_window_once(
         for box in wheelset["axleboxes"]
     ]
     assert sorted(boxes) == sorted(f"T01-{b}" for b in AXLEBOXES)
-    # windows start at t = 2, 3, 4 s (below 250 km/h before): three per axlebox
+    # windows start at t = 2, 3, ... 6 s (below 250 km/h before): five per axlebox
     per_box = {box: live_backend.window_ids(box) for box in boxes}
-    assert all(len(ids) == 3 for ids in per_box.values()), per_box
+    assert all(len(ids) == 5 for ids in per_box.values()), per_box
     every = [w for ids in per_box.values() for w in ids]
-    assert len(set(every)) == len(every) == 24
-    assert worker.counts() == {"simulated": 24, "sent": 24, "queued": 0, "failed": 0}
+    assert len(set(every)) == len(every) == 40
+    assert worker.counts() == {"simulated": 40, "sent": 40, "queued": 0, "failed": 0}
     windows = live_backend.get("/api/v1/axleboxes/T01-C1-B2-A1-R/windows")["items"]
     assert all(abs(w["speed_kmh"] - 300.0) < 0.5 for w in windows)
+    starts = [datetime.fromisoformat(w["recorded_at"]).timestamp() for w in windows]
+    assert np.allclose(np.diff(starts), 1.0)  # one window every period_s, in order
     detail = live_backend.get(f"/api/v1/windows/{windows[0]['window_id']}")
     assert (detail["sample_rate_hz"], detail["n_samples"]) == (25600, 6400)
-
-    again = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=3.0), tmp_path)
-    assert again.wait() == 0, again.log
-    assert "train T01: already known" in again.log
-    assert len(live_backend.all_window_ids()) == 24 + 8
-
-
-def test_backend_stopped_and_restarted_mid_run_loses_no_window(
-    live_backend: LiveBackend, tmp_path: Path
-) -> None:
-    worker = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=7.0), tmp_path)
-    wait_for_windows(live_backend, worker, 8)
-    live_backend.stop()
-    time.sleep(4.0)  # the simulation goes on, the windows wait on disk
-    live_backend.start()
-    assert worker.wait() == 0, worker.log
-    assert "retrying" in worker.log
-    ids = live_backend.all_window_ids()
-    counts = worker.counts()
-    assert counts == {"simulated": 40, "sent": 40, "queued": 0, "failed": 0}
-    assert len(ids) == len(set(ids)) == 40
 
 
 def test_sigterm_mid_run_loses_nothing(live_backend: LiveBackend, tmp_path: Path) -> None:
