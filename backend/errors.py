@@ -56,7 +56,7 @@ def invalid(field: str, message: str) -> ApiError:
     return ApiError(422, f"{field}: {message}", [{"field": field, "message": message}])
 
 
-def error_body(status: int, message: str, details: Sequence[dict[str, str]] = ()) -> dict:
+def error_body(status: int, message: str, details: Sequence[dict[str, str]] = ()) -> dict[str, Any]:
     """The JSON body of an error response."""
     return {
         "error": {

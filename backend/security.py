@@ -23,6 +23,7 @@ from sqlalchemy.orm import Session, sessionmaker
 
 from backend.db import make_engine, make_session_factory, transaction, without_transaction
 from backend.errors import ApiError
+from backend.migrate import upgrade_engine
 from backend.models import ApiKey, utc_now
 
 Role = Literal["ingest", "read", "admin"]
@@ -51,8 +52,6 @@ def create_api_key(session: Session, role: str, name: str = "") -> tuple[ApiKey,
 
 def create_key(database_url: str, role: str, name: str = "") -> str:
     """Migrate the database at ``database_url`` if needed, store a new key, return it."""
-    from backend.migrate import upgrade_engine
-
     engine = make_engine(database_url, pool_size=1)
     try:
         upgrade_engine(engine)

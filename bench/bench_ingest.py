@@ -5,7 +5,8 @@ For each database (SQLite, PostgreSQL) and encoding (binary, JSON), ``axlewatch 
 in a subprocess and concurrent clients send 1 s windows at 25.6 kHz (bounded by count and
 time). Besides throughput and p50/p99 latency, the CPU time of the server processes per
 window is read from /proc, so the HTTP + database overhead per window is
-``server CPU per window - diagnose alone`` (PostgreSQL's own processes are not counted).
+``server CPU + PostgreSQL CPU per window - diagnose alone``. The ingestion service is also
+timed in this process without HTTP, one window at a time.
 
 Run: ``.venv/bin/python bench/bench_ingest.py [--windows 300] [--clients 8] [--workers 2]``.
 """
@@ -33,9 +34,12 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from backend.db import make_engine, make_session_factory
 from backend.detection import FaultOrders, diagnose, get_bearing, shaft_rate_hz
 from backend.migrate import upgrade_database
 from backend.security import create_key
+from backend.services.health import HealthPolicy
+from backend.services.ingestion import Limits, ingest_window, parse_binary_window
 from tests.backend.server import BackendProcess
 
 FS_HZ = 25_600.0
@@ -200,6 +204,37 @@ def run_load(
     }
 
 
+def in_process_ms(database_url: str, windows: list[np.ndarray], n: int = 72) -> float:
+    """CPU time per window of ``ingest_window`` called directly (no HTTP, one window at a
+    time, binary windows), ms, after 8 windows of warm-up."""
+    engine = make_engine(database_url)
+    factory = make_session_factory(engine)
+    slots = boxes()
+    data = [
+        parse_binary_window(
+            {
+                "window_id": str(uuid.uuid4()),
+                "axlebox_id": slots[i % len(slots)],
+                "recorded_at": (T0 + timedelta(days=1, seconds=i)).isoformat(),
+                "sample_rate_hz": str(FS_HZ),
+                "speed_kmh": str(SPEED_KMH),
+            },
+            windows[i % len(windows)].tobytes(),
+            Limits(),
+        )
+        for i in range(n)
+    ]
+    try:
+        for window in data[:8]:
+            ingest_window(factory, window, HealthPolicy())
+        started = time.process_time()
+        for window in data[8:]:
+            ingest_window(factory, window, HealthPolicy())
+        return (time.process_time() - started) / (n - 8) * 1e3
+    finally:
+        engine.dispose()
+
+
 def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray]) -> list[dict]:
     with tempfile.TemporaryDirectory() as tmp:
         schema = None
@@ -247,9 +282,10 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                         server.process.pid,
                     )
                     rows.append({"database": kind, "encoding": encoding, **result})
-                return rows
             finally:
                 server.stop()
+            service = in_process_ms(database_url, windows)
+            return [{**row, "service_cpu_ms": service} for row in rows]
         finally:
             if schema is not None:
                 drop_postgres_schema(schema)
@@ -283,9 +319,10 @@ def main() -> None:
     )
     print(
         "| database | encoding | windows | windows/s | p50 ms | p99 ms | server CPU "
-        "| PostgreSQL CPU | client CPU | overhead | overhead / diagnose |"
+        "| PostgreSQL CPU | client CPU | overhead | overhead / diagnose "
+        "| service alone (no HTTP, serial) |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
         overhead = r["server_cpu_ms"] + postgres - t_diag
@@ -293,7 +330,7 @@ def main() -> None:
             f"| {r['database']} | {r['encoding']} | {r['windows']} | {r['rate']:.1f} "
             f"| {r['p50_ms']:.0f} | {r['p99_ms']:.0f} | {r['server_cpu_ms']:.1f} "
             f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {overhead:.1f} "
-            f"| {overhead / t_diag:.2f} |"
+            f"| {overhead / t_diag:.2f} | {r['service_cpu_ms']:.1f} |"
         )
 
 

@@ -279,7 +279,7 @@ def _axlebox_forces(m, x, v, f, sc):
         u[2] = v[ws[2]] + bj * v[ws[3]] - v[ab[2]]
         nd = m.n_defects[k]
         bearing_force(
-            m.bearing_params, m.defects[k, :nd], d, u, x[ws[4]], v[ws[4]], out, sc.rollers
+            m.bearing_params[k], m.defects[k, :nd], d, u, x[ws[4]], v[ws[4]], out, sc.rollers
         )
         f[ab[0]] += out[0]
         f[ab[1]] += out[1]

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 
 import numba
+import numpy as np
 
 from simulator.forces import N_CHANNELS, N_WHEELS, accelerations
 
@@ -76,6 +77,7 @@ def integrate_window(
     n = x.shape[0]
     n_taps = taps.shape[0]
     half = n_taps // 2
+    sample = np.empty(N_CHANNELS)
     dt2 = dt * dt
     produced = 0
     ws_spin = m.dof[m.ws_body, 4]
@@ -98,9 +100,11 @@ def integrate_window(
         accelerations(m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel_forces, a)
         record_raw(m, a, acc_ref, wheel_forces, raw)
         pos = counters[RING]
+        row_a = ring[pos]
+        row_b = ring[pos + n_taps]
         for c in range(N_CHANNELS):
-            ring[c, pos] = raw[c]
-            ring[c, pos + n_taps] = raw[c]
+            row_a[c] = raw[c]
+            row_b[c] = raw[c]
         counters[RING] = (pos + 1) % n_taps
         for w in range(4):
             spin_sum[w] += v[ws_spin[w]]
@@ -108,14 +112,21 @@ def integrate_window(
         if counters[PHASE] == decimation:
             counters[PHASE] = 0
             start = counters[RING]
+            # ring rows start … start + n_taps − 1 are the last n_taps samples, oldest
+            # first; the taps are symmetric, so rows k and n_taps − 1 − k share a weight
+            mid = ring[start + half]
+            for c in range(N_CHANNELS):
+                sample[c] = taps[half] * mid[c]
+            for k in range(half):
+                early = ring[start + k]
+                late = ring[start + n_taps - 1 - k]
+                weight = taps[k]
+                for c in range(N_CHANNELS):
+                    sample[c] += weight * (early[c] + late[c])
             total = 0.0
             for c in range(N_CHANNELS):
-                window = ring[c, start : start + n_taps]
-                acc = taps[half] * window[half]
-                for k in range(half):  # symmetric taps: fold the window
-                    acc += taps[k] * (window[k] + window[n_taps - 1 - k])
-                out_channels[c, produced] = acc
-                total += acc
+                out_channels[c, produced] = sample[c]
+                total += sample[c]
             out_speed[produced] = speed
             produced += 1
             if not math.isfinite(total):

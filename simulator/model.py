@@ -59,7 +59,7 @@ Model = namedtuple(
         "ws_body",  # (4,) body index of the wheelsets
         "ws_x_nominal",  # (4,) m from the car centre
         "ab_body",  # (8,) body index of the axleboxes
-        "bearing_params",  # float64[:]
+        "bearing_params",  # (8, n_params): packed parameters of each axlebox connection
         "defects",  # (8, n_max, n_cols)
         "n_defects",  # (8,) int64
         "traction_per_acc",  # N·m per m/s² of reference acceleration, per wheelset
@@ -122,10 +122,6 @@ class AssembledModel:
     def n_state(self) -> int:
         return self.index.size
 
-    def rail_block(self, rail: str, direction: str) -> slice:
-        start, length = self.index.track_blocks[f"rail-{rail}-{direction}"]
-        return slice(start, start + length)
-
 
 def assemble(
     vehicle: VehicleParameters,
@@ -134,7 +130,11 @@ def assemble(
     bearing_params: np.ndarray,
     defects: list[np.ndarray],
 ) -> AssembledModel:
-    """Build the model arrays; ``defects`` holds one (n_i, n_cols) table per axlebox."""
+    """Build the model arrays; ``bearing_params`` holds one packed parameter row per axlebox
+    (so that each bearing can have its own seeded slip table), ``defects`` one (n_i, n_cols)
+    table per axlebox."""
+    if bearing_params.ndim != 2 or bearing_params.shape[0] != 8:
+        raise ValueError(f"need one parameter row per axlebox (8, n), got {bearing_params.shape}")
     if len(defects) != 8:
         raise ValueError(f"need one defect table per axlebox (8), got {len(defects)}")
     rails = rail_modes(track)

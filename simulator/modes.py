@@ -102,7 +102,7 @@ def modal_analysis(sim: Simulation) -> ModalAnalysis:
         "axlebox": [],
     }
     for i, body in enumerate(index.bodies):
-        groups[body.kind].append(int(table[i, Z]))
+        groups.setdefault(body.kind, []).append(int(table[i, Z]))
         if body.kind in ("carbody", "frame"):
             groups[f"{body.kind}-pitch"].append(int(table[i, PITCH]))
     rail = [

@@ -20,7 +20,7 @@ import numpy as np
 from simulator.bearing.defects import Race, pack_defects
 from simulator.equilibrium import static_equilibrium
 from simulator.forces import N_CHANNELS, N_WHEELS, accelerations, make_scratch
-from simulator.integrator import STARTED, integrate_window, record_raw, reference_motion
+from simulator.integrator import integrate_window, record_raw, reference_motion
 from simulator.model import AssembledModel, assemble
 from simulator.parameters import SpeedProfile
 from simulator.scenario import Scenario
@@ -103,7 +103,7 @@ class Simulation:
             scenario.vehicle,
             scenario.track,
             scenario.contact,
-            axlebox_connection.pack_params(scenario.vehicle.connection),
+            np.tile(axlebox_connection.pack_params(scenario.vehicle.connection), (8, 1)),
             defects,
         )
         self._truth = truth_of(scenario)
@@ -119,7 +119,7 @@ class Simulation:
         self._wheel = np.zeros(2 * N_WHEELS)
         self._raw = np.zeros(N_CHANNELS)
         n_taps = len(self._taps)
-        self._ring = np.zeros((N_CHANNELS, 2 * n_taps))
+        self._ring = np.zeros((2 * n_taps, N_CHANNELS))
         self._spin_sum = np.zeros(4)
         self._grid_for(0.0, 0.0)
         self.x = static_equilibrium(
@@ -165,7 +165,7 @@ class Simulation:
             self.a,
         )
         record_raw(m, self.a, acc_ref, self._wheel, self._raw)
-        self._ring[:, :] = self._raw[:, None]
+        self._ring[:, :] = self._raw[None, :]
 
     def set_speed_profile(self, profile: SpeedProfile) -> None:
         """Follow ``profile`` from now on (its times relative to now, its start = current speed)."""
@@ -237,7 +237,3 @@ class Simulation:
         while duration is None or self.time_s < duration - 0.5 / self.fs_hz:
             length = window_s if duration is None else min(window_s, duration - self.time_s)
             yield self.advance(length)
-
-    @property
-    def started(self) -> bool:
-        return bool(self._counters[STARTED])

@@ -164,24 +164,43 @@ def wait_for(check: Callable[[], bool], timeout_s: float, stop: threading.Event)
     return False
 
 
-def answers(url: str, headers: dict[str, str] | None = None) -> bool:
+def answers(url: str) -> bool:
     try:
-        return httpx.get(url, headers=headers, timeout=2.0).status_code == 200
+        return httpx.get(url, timeout=2.0).status_code == 200
     except httpx.HTTPError:
         return False
 
 
-def first_diagnosis_seen(backend_url: str, read_key: str) -> bool:
-    """True once any axlebox of the backend has a stored window."""
+def serving(child: Child, url: str, stop: threading.Event) -> bool:
+    """Wait until ``url`` answers 200; False if ``child`` ends, the wait times out or stops."""
+    wait_for(lambda: answers(url) or not child.running(), READY_TIMEOUT_S, stop)
+    return child.running() and answers(url)
+
+
+def backend_args(port: int) -> list[str]:
+    return ["serve", "--host", "127.0.0.1", "--port", str(port)]
+
+
+def worker_args(backend_url: str, key: str, queue: Path, fleet: str, fast: bool) -> list[str]:
+    args = ["worker", "--backend", backend_url, "--api-key", key, "--queue-dir", str(queue)]
+    return [*args, *(["--fast"] if fast else []), fleet]
+
+
+def latest_windows(backend_url: str, read_key: str) -> dict[str, str] | None:
+    """The time of the latest window of every axlebox, or None if the backend cannot say."""
     try:
         response = httpx.get(
             f"{backend_url}/api/v1/fleet/summary", headers={"X-API-Key": read_key}, timeout=5.0
         )
     except httpx.HTTPError:
-        return False
+        return None
     if response.status_code != 200:
-        return False
-    return any(item.get("last_window_at") for item in response.json().get("items", []))
+        return None
+    return {
+        item["axlebox_id"]: item["last_window_at"]
+        for item in response.json().get("items", [])
+        if item.get("last_window_at")
+    }
 
 
 def run(args: argparse.Namespace, settings: Settings) -> int:
@@ -208,56 +227,30 @@ def run(args: argparse.Namespace, settings: Settings) -> int:
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: list[Child] = []
     try:
-        backend = Child(
-            "backend",
-            axlewatch_command("serve", "--host", "127.0.0.1", "--port", str(args.port)),
-            env,
-        )
+        backend = Child("backend", axlewatch_command(*backend_args(args.port)), env)
         children.append(backend)
-        if (
-            not wait_for(
-                lambda: answers(f"{backend_url}/readyz") or not backend.running(),
-                READY_TIMEOUT_S,
-                stop,
-            )
-            or not backend.running()
-        ):
+        if not serving(backend, f"{backend_url}/readyz", stop):
             if stop.is_set():
                 return 130
             log.error("the backend did not become ready at %s", backend_url)
             return 1
-        worker_args = ["worker", "--backend", backend_url, "--api-key", keys["ingest"]]
-        worker_args += ["--queue-dir", str(paths.queue), *(["--fast"] if args.fast else [])]
-        children.append(Child("worker", axlewatch_command(*worker_args, args.fleet), env))
+        before = latest_windows(backend_url, keys["read"]) or {}
+        worker = worker_args(backend_url, keys["ingest"], paths.queue, args.fleet, args.fast)
+        children.append(Child("worker", axlewatch_command(*worker), env))
+        dashboard_args = ["dashboard", "--backend", backend_url, "--api-key", keys["read"]]
+        dashboard_args += ["--admin-key", keys["admin"], "--host", "127.0.0.1"]
         dashboard = Child(
             "dashboard",
-            axlewatch_command(
-                "dashboard",
-                "--backend",
-                backend_url,
-                "--api-key",
-                keys["read"],
-                "--admin-key",
-                keys["admin"],
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(args.dashboard_port),
-            ),
+            axlewatch_command(*dashboard_args, "--port", str(args.dashboard_port)),
             env,
         )
         children.append(dashboard)
-        dashboard_up = (
-            wait_for(
-                lambda: answers(dashboard_url) or not dashboard.running(), READY_TIMEOUT_S, stop
-            )
-            and dashboard.running()
-        )
+        dashboard_up = serving(dashboard, dashboard_url, stop)
         print_banner(backend_url, dashboard_url if dashboard_up else None, keys, paths)
         if not dashboard_up and not stop.is_set():
             log.warning("the dashboard is not running (exit code %s)", dashboard.process.poll())
             children.remove(dashboard)
-        return supervise(children, backend_url, keys["read"], started, stop)
+        return supervise(children, backend_url, keys["read"], before, started, stop)
     finally:
         stop_children(children)
         for number, handler in previous.items():
@@ -282,13 +275,20 @@ def print_banner(
 
 
 def supervise(
-    children: list[Child], backend_url: str, read_key: str, started: float, stop: threading.Event
+    children: list[Child],
+    backend_url: str,
+    read_key: str,
+    before: dict[str, str],
+    started: float,
+    stop: threading.Event,
 ) -> int:
-    """Wait for the stop; report the first diagnosis; stop if a child ends on its own."""
+    """Wait for the stop; report the first new diagnosis (``before``: the latest windows kept
+    from earlier runs); stop if a child ends on its own."""
     first_seen = False
     worker = next(c for c in children if c.name == "worker")
     while not stop.wait(1.0):
-        if not first_seen and first_diagnosis_seen(backend_url, read_key):
+        latest = None if first_seen else latest_windows(backend_url, read_key)
+        if latest is not None and any(before.get(box) != t for box, t in latest.items()):
             first_seen = True
             log.info(
                 "first diagnosis stored %.1f s after the demo started", time.monotonic() - started

@@ -71,16 +71,15 @@ class Spectrum:
         }
 
 
-def downsample(frequency_hz: np.ndarray, amplitude: np.ndarray, n_points: int) -> Spectrum:
-    """At most ``n_points`` points: the largest amplitude of each group of consecutive bins,
-    at that bin's frequency, so peaks keep their height and position."""
+def peak_bins(amplitude: np.ndarray, n_points: int) -> np.ndarray:
+    """Indices of at most ``n_points`` bins: the largest of each group of consecutive bins,
+    so a spectrum kept at those bins keeps its peaks' height and position."""
     group = max(1, math.ceil(amplitude.size / n_points))
     n_groups = amplitude.size // group
-    if n_groups == 0:
-        return Spectrum(frequency_hz.copy(), amplitude.copy())
+    if group == 1 or n_groups == 0:
+        return np.arange(amplitude.size)
     blocks = amplitude[: n_groups * group].reshape(n_groups, group)
-    idx = np.argmax(blocks, axis=1) + np.arange(n_groups) * group
-    return Spectrum(frequency_hz[idx].copy(), amplitude[idx].copy())
+    return np.argmax(blocks, axis=1) + np.arange(n_groups) * group
 
 
 @dataclass
@@ -130,7 +129,9 @@ def _plain(value: Any) -> Any:
 
 def _validate(
     x: Any, fs: float, shaft_hz: float, bearing: Any, config: DetectionConfig
-) -> tuple[np.ndarray, FaultOrders]:
+) -> tuple[np.ndarray, float, FaultOrders]:
+    """The window as a 1-D float array, its mean and the bearing's fault orders, or a
+    DetectionError saying what is wrong."""
     if not isinstance(bearing, BearingGeometry | FaultOrders):
         raise DetectionError(
             f"bearing must be a BearingGeometry or FaultOrders, got {type(bearing).__name__}"
@@ -150,9 +151,12 @@ def _validate(
         raise DetectionError(f"the window must be one-dimensional, got shape {signal.shape}")
     if signal.size == 0:
         raise DetectionError("the window is empty")
-    if not np.all(np.isfinite(signal)):
+    mean = float(signal.mean())
+    if not math.isfinite(mean):  # a NaN or infinite sample makes the mean so: one pass, not two
         bad = int(np.count_nonzero(~np.isfinite(signal)))
-        raise DetectionError(f"the window holds {bad} NaN or infinite sample(s)")
+        if bad:
+            raise DetectionError(f"the window holds {bad} NaN or infinite sample(s)")
+        raise DetectionError("the window's samples are too large: their sum overflows")
     revolutions = signal.size / fs * shaft_hz
     needed = max(MIN_SAMPLES, math.ceil(config.min_revolutions * fs / shaft_hz))
     if signal.size < needed:
@@ -176,7 +180,7 @@ def _validate(
         raise DetectionError(
             f"band_hz {config.band_hz} reaches above the Nyquist frequency {nyquist:g} Hz"
         )
-    return signal, orders
+    return signal, mean, orders
 
 
 TAPER_FRACTION = 0.25
@@ -201,6 +205,12 @@ def highest_tested_hz(orders: FaultOrders, shaft_hz: float, n_harmonics: int) ->
     return n_harmonics * max(orders.bpfo, orders.bpfi + 1 / n_harmonics) * shaft_hz
 
 
+def wide_band_hz(f_top: float, fs: float) -> tuple[float, float]:
+    """The wide band, from the highest tested frequency ``f_top`` (at most fs/4) to Nyquist;
+    it holds every band the kurtogram may choose."""
+    return (min(f_top, fs / 4), fs / 2)
+
+
 def diagnose(
     x: Any,
     fs: float,
@@ -215,16 +225,19 @@ def diagnose(
     non-positive rates, and defect frequencies at or above the Nyquist frequency.
     """
     config = config or DetectionConfig()
-    signal, orders = _validate(x, fs, shaft_hz, bearing, config)
+    signal, mean, orders = _validate(x, fs, shaft_hz, bearing, config)
     fs, shaft_hz = float(fs), float(shaft_hz)
     n = signal.size
     duration = n / fs
-    signal = signal - signal.mean()
+    signal = signal - mean
     spectrum = sfft.rfft(signal)
-    magnitude = np.abs(spectrum)
-    envelope_input = whiten(sfft.rfft(signal * end_taper(n))) if config.prewhiten else spectrum
-
     f_top = highest_tested_hz(orders, shaft_hz, config.n_harmonics)
+    if config.prewhiten:
+        searched = band_bins(config.band_hz or wide_band_hz(f_top, fs), n, fs)
+        envelope_input = whiten(sfft.rfft(signal * end_taper(n)), *searched)
+    else:
+        envelope_input = spectrum
+
     candidates = _candidate_bands(envelope_input, fs, n, f_top, config)
     bins = [band_bins(band, n, fs) for band, _, _ in candidates]
     ses_top_hz = 1.25 * f_top + shaft_hz
@@ -251,11 +264,12 @@ def diagnose(
     features = time_features(signal)
     features.update(time_features(band_pass(spectrum, k1, k2, n), prefix="band_"))
 
-    amplitude = magnitude * (2.0 / n)
-    freqs = np.arange(amplitude.size) * (fs / n)
+    magnitude = np.abs(spectrum)
+    kept = peak_bins(magnitude, config.spectrum_points)
     length = min(int(ses.lengths[chosen]), int(np.searchsorted(ses.frequency_hz, ses_top_hz)))
     dc = float(ses.dc[chosen])
     ses_amplitude = np.sqrt(ses.power[chosen, :length]) / dc if dc > 0 else np.zeros(length)
+    ses_kept = peak_bins(ses_amplitude, config.spectrum_points)
     return Diagnosis(
         status=status,
         fault=fault,
@@ -266,10 +280,8 @@ def diagnose(
         band_source=source,
         band_kurtosis=band_kurtosis,
         fault_frequencies_hz=orders.frequencies_hz(shaft_hz),
-        spectrum=downsample(freqs, amplitude, config.spectrum_points),
-        envelope_spectrum=downsample(
-            ses.frequency_hz[:length], ses_amplitude, config.spectrum_points
-        ),
+        spectrum=Spectrum(kept * (fs / n), magnitude[kept] * (2.0 / n)),
+        envelope_spectrum=Spectrum(ses.frequency_hz[ses_kept], ses_amplitude[ses_kept]),
         fs=fs,
         n_samples=n,
         config=config,
@@ -282,11 +294,8 @@ def _candidate_bands(
     """(band, source, kurtosis) of the demodulation bands to try, as ``diagnose`` describes."""
     if config.band_hz is not None:
         return [(config.band_hz, "fixed", math.nan)]
-    wide: tuple[tuple[float, float], BandSource, float] = (
-        (min(f_top, fs / 4), fs / 2),
-        "wide",
-        math.nan,
-    )
+    wide: tuple[tuple[float, float], BandSource, float]
+    wide = (wide_band_hz(f_top, fs), "wide", math.nan)
     kurtogram = fast_kurtogram(
         envelope_input,
         fs,

@@ -26,13 +26,17 @@ import numpy as np
 import scipy.fft as sfft
 
 
-def whiten(spectrum: np.ndarray) -> np.ndarray:
-    """Cepstrum pre-whitening X / |X| of a one-sided spectrum (zero bins stay zero, DC -> 0),
-    in single precision (unit magnitudes need no more)."""
-    magnitude = np.abs(spectrum)
-    magnitude[magnitude == 0] = np.inf
-    out = (spectrum / magnitude).astype(np.complex64)
-    out[0] = 0
+def whiten(spectrum: np.ndarray, k1: int, k2: int) -> np.ndarray:
+    """Cepstrum pre-whitening X / |X| of bins [k1, k2) of a one-sided spectrum, in single
+    precision (unit magnitudes need no more); the other bins, and zero bins, are zero.
+
+    Only the bins the envelope path reads are whitened (the demodulation band, or every
+    band the kurtogram may choose)."""
+    part = spectrum[k1:k2]
+    scale = np.abs(part)
+    np.divide(1.0, scale, out=scale, where=scale > 0)
+    out = np.zeros(spectrum.size, dtype=np.complex64)
+    np.multiply(part, scale, out=out[k1:k2])
     return out
 
 
@@ -46,8 +50,9 @@ def band_bins(band_hz: tuple[float, float], n_samples: int, fs: float) -> tuple[
 
 
 def band_pass(spectrum: np.ndarray, k1: int, k2: int, n_samples: int) -> np.ndarray:
-    """Real band-passed signal: inverse rfft of the spectrum with bins outside [k1, k2) zeroed."""
-    masked = np.zeros(spectrum.size, dtype=np.complex64)
+    """Real band-passed signal: inverse rfft of the spectrum with bins outside [k1, k2) zeroed
+    (in the spectrum's precision)."""
+    masked = np.zeros(spectrum.size, dtype=spectrum.dtype)
     masked[k1:k2] = spectrum[k1:k2]
     return sfft.irfft(masked, n_samples, overwrite_x=True)
 
@@ -92,12 +97,12 @@ def squared_envelope_spectra(
             shifted[r, :width] = spectrum[bands[b][0] : bands[b][1]]
         z = sfft.ifft(shifted, axis=1, overwrite_x=True)
         squared = z.real * z.real + z.imag * z.imag
-        mean = squared.mean(axis=1, dtype=float)
-        squared -= mean[:, None].astype(squared.dtype)
+        mean = squared.sum(axis=1) / m  # pairwise sum: float32 is ample
+        squared -= mean[:, None]
         ses = sfft.rfft(squared, axis=1, overwrite_x=True)[:, : top + 1]
         power[rows, : top + 1] = ses.real * ses.real + ses.imag * ses.imag
         lengths[rows] = top + 1
-        dc[rows] = mean * m
+        dc[rows] = mean.astype(float) * m
     return EnvelopeSpectra(
         frequency_hz=np.arange(size) / duration_s, power=power, lengths=lengths, dc=dc
     )

@@ -16,18 +16,18 @@ def time_features(x: np.ndarray, prefix: str = "") -> dict[str, float]:
     kurtosis = m4 / m2^2 (3 for a Gaussian, not the excess); skewness = m3 / m2^1.5,
     with m_k the k-th central moment. A constant window gives kurtosis 3 and skewness 0.
     """
-    # einsum, not np.dot: no temporaries, and no BLAS threads that stall on a busy machine
+    # einsum, not np.dot: no BLAS threads that stall on a busy machine
     x = np.asarray(x, dtype=float)
     hi = float(x.max())
     lo = float(x.min())
-    mean = float(x.mean())
+    mean = float(np.add.reduce(x)) / x.size
     c = x - mean
-    m2 = float(np.einsum("i,i->", c, c)) / x.size
+    c2 = c * c
+    m2 = float(c2.sum()) / x.size
     rms = math.sqrt(m2 + mean * mean)
     if m2 > 0:
-        m3 = float(np.einsum("i,i,i->", c, c, c)) / x.size
-        c *= c
-        m4 = float(np.einsum("i,i->", c, c)) / x.size
+        m3 = float(np.einsum("i,i->", c2, c)) / x.size
+        m4 = float(np.einsum("i,i->", c2, c2)) / x.size
         kurtosis, skewness = m4 / (m2 * m2), m3 / m2**1.5
     else:
         kurtosis, skewness = 3.0, 0.0

@@ -47,7 +47,8 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import sliding_window_view
+from numpy.lib.stride_tricks import as_strided
+from scipy.special import gammaincc
 
 from backend.detection.envelope import EnvelopeSpectra
 
@@ -187,18 +188,29 @@ def log_tail_median_ratio(s: np.ndarray, n: int) -> np.ndarray:
 
 
 def log_chi2_sf_even(x: np.ndarray, j: np.ndarray) -> np.ndarray:
-    """ln P(chi2 with 2j degrees of freedom > x), exactly, for integer j >= 1:
-    P = exp(-x/2) sum_{i<j} (x/2)^i / i!, summed in the log domain (no underflow)."""
-    half = np.maximum(np.asarray(x, dtype=float), 1e-300) / 2
+    """ln P(chi2 with 2j degrees of freedom > x) for integer j >= 1, i.e. ln Q(j, x/2) with Q
+    the regularized upper incomplete gamma function (``scipy.special.gammaincc``); where Q
+    underflows (below 1e-300: very strong evidence), the exact series
+    P = exp(-x/2) sum_{i<j} (x/2)^i / i!, summed in the log domain."""
+    half = np.asarray(x, dtype=float) / 2
     j = np.asarray(j)
-    n_terms = max(int(np.max(j)), 1)
-    # the terms on the leading axis: numpy reduces a short leading axis far faster than a
-    # short trailing one
-    i = np.arange(n_terms).reshape((n_terms,) + (1,) * half.ndim)
-    terms = np.where(i < j, i * np.log(half) - LOG_FACTORIAL[:n_terms].reshape(i.shape), -np.inf)
-    terms[0] = 0.0
-    top = terms.max(axis=0)
-    return top + np.log(np.exp(terms - top).sum(axis=0)) - half
+    q = gammaincc(j, half)
+    out = np.log(np.maximum(q, 1e-300))
+    small = q < 1e-300
+    if small.any():
+        out[small] = _log_poisson_series(half[small], j[small])
+    return out
+
+
+def _log_poisson_series(half: np.ndarray, j: np.ndarray) -> np.ndarray:
+    """ln(exp(-h) sum_{i<j} h^i / i!) for 1-D ``half`` = h > 0 and integer j >= 1, in logs."""
+    n_terms = max(int(j.max()), 1)
+    i = np.arange(n_terms)
+    terms = i * np.log(half[:, None]) - LOG_FACTORIAL[:n_terms]
+    terms = np.where(i < j[:, None], terms, -np.inf)
+    terms[:, 0] = 0.0
+    top = terms.max(axis=1)
+    return top + np.log(np.exp(terms - top[:, None]).sum(axis=1)) - half
 
 
 def _log_tail_of_two(log_p: np.ndarray) -> np.ndarray:
@@ -222,9 +234,16 @@ def _floors(
     if power.shape[1] <= size:
         return np.ones((n_bands, centre_bins.size)), size, valid & False
     last = np.maximum(lengths - size, 1)[:, None]
-    start = np.clip(np.rint(centre_bins).astype(int) - reach, 1, last)
-    gathered = sliding_window_view(power, size, axis=1)[np.arange(n_bands)[:, None], start]
-    floors = np.partition(gathered, reach, axis=2)[:, :, reach]
+    start = np.minimum(np.maximum(np.rint(centre_bins).astype(int) - reach, 1), last)
+    # row b, start s of this view is power[b, s : s + size]
+    windows = as_strided(
+        power,
+        (n_bands, power.shape[1] - size + 1, size),
+        (power.strides[0], power.strides[1], power.strides[1]),
+        writeable=False,
+    )
+    # a full sort of these short rows is faster than np.partition, and gives the same median
+    floors = np.sort(windows[np.arange(n_bands)[:, None], start], axis=2)[:, :, reach]
     return np.where(valid, np.maximum(floors, 1e-300), 1.0), size, valid
 
 
@@ -233,11 +252,11 @@ class CombScan:
     """Per-line evidence of every candidate comb in every band, for several families.
 
     Candidate c puts the fundamental of family F at ``F.fault_hz * relative[c]``; column j is
-    line ``table.lines[j]`` = (family name, harmonic, sideband). ``positions`` (C, J) are the lines in SES bins,
-    ``lower`` (C, J) the lower of the two bins each line reads; ``ratio`` (B, C, J) the
-    larger bin over the floor, ``line_log_p`` its ln p-value, ``log_p`` the same with a
-    sideband pair's members both set to the weaker one; ``valid`` (B, J) the lines inside
-    each band's SES (both members of a pair).
+    line ``table.lines[j]`` = (family name, harmonic, sideband). ``positions`` (C, J) are the
+    lines in SES bins, ``lower`` (C, J) the lower of the two bins each line reads; ``ratio``
+    (B, C, J) the larger bin over the floor, ``line_log_p`` its ln p-value, ``log_p`` the
+    same with a sideband pair's members both set to the weaker one; ``valid`` (B, J) the
+    lines inside each band's SES (both members of a pair).
     """
 
     families: tuple[LineFamily, ...]
@@ -262,9 +281,9 @@ class CombScan:
         counted = counted & counted[..., t.partner]
         n_lines = np.rint(counted @ t.counts).astype(int)
         fisher = np.where(counted, self.log_p, 0.0) @ (-2.0 * t.member)
-        log_p = np.where(n_lines > 0, log_chi2_sf_even(fisher, n_lines), 0.0)
-        best = np.argmin(log_p, axis=1)
-        return best, np.take_along_axis(log_p, best[:, None, :], axis=1)[:, 0, :]
+        # no line: fisher = 0 and Q(1, 0) = 1, so ln p = 0
+        log_p = log_chi2_sf_even(fisher, np.maximum(n_lines, 1))
+        return np.argmin(log_p, axis=1), log_p.min(axis=1)
 
 
 def scan(
@@ -280,11 +299,9 @@ def scan(
     floors, n_floor, valid = _floors(power, ses.lengths, nominal / step, (slip * hf + step) / step)
     relative = comb_grid(2 * math.ceil(slip * float(hf.max()) / step) + 1, slip)
     positions = (relative[:, None] * hf + shift) / step
-    lower = np.clip(positions.astype(int), 0, power.shape[1] - 2)
+    lower = np.minimum(np.maximum(positions.astype(int), 0), power.shape[1] - 2)
     peak = np.maximum(power[:, lower], power[:, lower + 1])
-    ratio = np.divide(
-        peak, floors[:, None, :], out=np.zeros_like(peak), where=valid[:, None, :]
-    )
+    ratio = np.divide(peak, floors[:, None, :], out=np.zeros_like(peak), where=valid[:, None, :])
     log_p = _log_tail_of_two(log_tail_median_ratio(ratio, n_floor))
     return CombScan(
         families=tuple(families),
@@ -320,7 +337,9 @@ def _rival_columns(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Columns of the families that have a competitor, and the competitor's family index."""
     cols = [np.flatnonzero(table.family == names.index(name)) for name, _ in competitors]
-    rivals = [np.full(c.size, names.index(rival)) for c, (_, rival) in zip(cols, competitors)]
+    rivals = [
+        np.full(c.size, names.index(rival)) for c, (_, rival) in zip(cols, competitors, strict=True)
+    ]
     return np.concatenate(cols), np.concatenate(rivals)
 
 

@@ -10,7 +10,7 @@ from datetime import datetime
 from typing import Any
 
 import numpy as np
-from sqlalchemy import Row, select, tuple_
+from sqlalchemy import Row, Select, select, tuple_
 from sqlalchemy.orm import Session, undefer_group
 
 from backend.errors import ApiError, invalid, not_found
@@ -110,7 +110,9 @@ TREND_COLUMNS = (
 )
 
 
-def _range_query(axlebox_id: str, start: datetime | None, end: datetime | None, columns):
+def _range_query(
+    axlebox_id: str, start: datetime | None, end: datetime | None, columns: Sequence[Any]
+) -> Select[Any]:
     query = (
         select(*columns)
         .join(DiagnosisRecord, DiagnosisRecord.window_id == Window.id)

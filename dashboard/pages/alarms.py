@@ -379,13 +379,12 @@ def register(app: Dash, client: BackendClient) -> None:
     ) -> Any:
         if alarm_id is None:
             return no_update, no_update, no_update, no_update
-        if not (by or "").strip():
+        name = (by or "").strip()
+        if not name:
             message = dbc.Alert("Enter your name above to acknowledge.", color="warning")
             return True, message, no_update, no_update
         try:
-            alarm = client.acknowledge(
-                alarm_id, by.strip(), (comment or "").strip(), admin_key or ""
-            )
+            alarm = client.acknowledge(alarm_id, name, (comment or "").strip(), admin_key or "")
         except BackendError as exc:
             return True, error_alert(exc), no_update, no_update
         done = dbc.Alert(

@@ -121,7 +121,7 @@ def layout(axlebox_id: str, query: dict[str, str]) -> html.Div:
         ),
         className="mb-3",
     )
-    loading = {"delay_show": 300, "type": "default"}
+    loading: dict[str, Any] = {"delay_show": 300, "type": "default"}
     return html.Div(
         [
             dcc.Store(id="axlebox-id", data=axlebox_id),
@@ -142,7 +142,24 @@ def layout(axlebox_id: str, query: dict[str, str]) -> html.Div:
             dbc.Row(
                 [
                     dbc.Col(dcc.Loading(html.Div(id="axlebox-info"), **loading), lg=4),
-                    dbc.Col([controls, dcc.Loading(html.Div(id="axlebox-trend"), **loading)], lg=8),
+                    dbc.Col(
+                        [
+                            controls,
+                            dcc.Loading(
+                                html.Div(
+                                    # A placeholder graph makes the browser fetch plotly.js
+                                    # while the backend is queried, not after.
+                                    _graph(
+                                        "axlebox-trend-placeholder",
+                                        figures.empty_figure("Loading the trend…"),
+                                    ),
+                                    id="axlebox-trend",
+                                ),
+                                **loading,
+                            ),
+                        ],
+                        lg=8,
+                    ),
                 ],
                 className="g-3",
             ),

@@ -15,7 +15,6 @@ import numpy as np
 
 from simulator.parameters import VehicleParameters
 
-COLUMNS = ("x", "y", "z", "roll", "pitch", "yaw")
 X, Y, Z, ROLL, PITCH, YAW = range(6)
 SPIN = PITCH  # a wheelset's pitch column holds its spin angle
 
@@ -105,29 +104,6 @@ class IndexMap:
     @property
     def size(self) -> int:
         return self.n_vehicle + sum(length for _, length in self.track_blocks.values())
-
-    def body_index(self, name: str) -> int:
-        for i, body in enumerate(self.bodies):
-            if body.name == name:
-                return i
-        raise KeyError(f"no body named {name!r}")
-
-    def indices_of_kind(self, kind: str, column: int) -> np.ndarray:
-        """State indices of ``column`` for every body of ``kind``."""
-        rows = [i for i, b in enumerate(self.bodies) if b.kind == kind]
-        return self.dof_table[rows, column]
-
-    def labels(self) -> list[str]:
-        """One label per state entry, e.g. 'carbody.z', 'rail-left-vertical[3]'."""
-        out = [""] * self.size
-        for i, body in enumerate(self.bodies):
-            for col, name in enumerate(COLUMNS):
-                if self.dof_table[i, col] >= 0:
-                    out[self.dof_table[i, col]] = f"{body.name}.{name}"
-        for name, (start, length) in self.track_blocks.items():
-            for j in range(length):
-                out[start + j] = f"{name}[{j}]"
-        return out
 
 
 def build_index_map(bodies: list[Body], track_blocks: list[tuple[str, int]]) -> IndexMap:

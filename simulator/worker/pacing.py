@@ -29,10 +29,6 @@ class RunClock:
     def posix_s(self, run_t_s: float) -> float:
         return self.epoch_s + run_t_s
 
-    def run_time_s(self, posix_s: float | None = None) -> float:
-        """Run time now (or at ``posix_s``)."""
-        return (time.time() if posix_s is None else posix_s) - self.epoch_s
-
     def iso(self, run_t_s: float) -> str:
         """ISO 8601 UTC time of run time ``run_t_s``, to the microsecond."""
         moment = datetime.fromtimestamp(self.posix_s(run_t_s), tz=UTC)

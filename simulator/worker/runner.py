@@ -242,14 +242,15 @@ def watch(
 
 
 def warn_if_behind(run: Run) -> None:
-    """In real time, say so when a window due over 3 periods ago is not simulated yet."""
+    """In real time, say so when a window due over 3 periods ago is not simulated yet (from
+    a car's second window on: the first one may wait for the kernels to compile)."""
     if run.clock is None or not run.clock.realtime:
         return
     values = list(run.counters)
     pending = [
         values[u.index * N_COUNTERS + NEXT_DUE]
         for u in run.units
-        if not values[u.index * N_COUNTERS + DONE] and values[u.index * N_COUNTERS + NEXT_DUE]
+        if values[u.index * N_COUNTERS + SIMULATED] and not values[u.index * N_COUNTERS + DONE]
     ]
     lag = time.time() - min(pending, default=float("inf"))
     if lag > 3 * run.fleet.sensor.period_s:

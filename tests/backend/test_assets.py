@@ -179,3 +179,20 @@ def test_unknown_assets_are_404(client: TestClient, keys: dict[str, str]) -> Non
         response = client.get(path, headers=read)
         assert response.status_code == 404, path
         assert response.json()["error"]["code"] == "not_found"
+
+
+def test_train_can_be_renamed_and_moved_to_another_fleet(
+    client: TestClient, keys: dict[str, str], train: dict
+) -> None:
+    admin = headers(keys["admin"])
+    client.post("/api/v1/fleets", json={"id": "F2", "name": "two"}, headers=admin)
+    response = client.patch(
+        "/api/v1/trains/T01", json={"name": "Unit one", "fleet_id": "F2"}, headers=admin
+    )
+    assert response.status_code == 200, response.text
+    assert (response.json()["name"], response.json()["fleet_id"]) == ("Unit one", "F2")
+    listed = client.get("/api/v1/trains", params={"fleet_id": "F2"}, headers=headers(keys["read"]))
+    assert [t["id"] for t in listed.json()["items"]] == ["T01"]
+    missing = client.patch("/api/v1/trains/T01", json={"fleet_id": "F9"}, headers=admin)
+    assert missing.status_code == 404
+    assert client.get("/api/v1/trains/T01", headers=admin).json()["fleet_id"] == "F2"

@@ -13,7 +13,9 @@ from contextlib import contextmanager
 from typing import Any
 
 from selenium import webdriver
+from selenium.common.exceptions import NoSuchElementException, StaleElementReferenceException
 from selenium.webdriver.chrome.service import Service
+from selenium.webdriver.common.by import By
 from selenium.webdriver.remote.webdriver import WebDriver
 from selenium.webdriver.support.ui import WebDriverWait
 
@@ -78,8 +80,30 @@ def serve_dashboard(backend_url: str, api_key: str, admin_key: str = "") -> Iter
 
 
 def wait_for(driver: WebDriver, condition: Callable[[WebDriver], Any], timeout_s: float = 15.0):
-    """The first truthy value of ``condition(driver)`` within ``timeout_s``."""
-    return WebDriverWait(driver, timeout_s, poll_frequency=0.05).until(condition)
+    """The first truthy value of ``condition(driver)`` within ``timeout_s``.
+
+    Pages refresh themselves, so an element found in one poll may be replaced before it is
+    read: such a stale element only means "poll again".
+    """
+    wait = WebDriverWait(
+        driver,
+        timeout_s,
+        poll_frequency=0.05,
+        ignored_exceptions=(NoSuchElementException, StaleElementReferenceException),
+    )
+    return wait.until(condition)
+
+
+def click(driver: WebDriver, css: str, timeout_s: float = 15.0) -> None:
+    """Click the element at ``css`` once it is there (again, if a refresh replaced it)."""
+    wait_for(driver, lambda d: d.find_element(By.CSS_SELECTOR, css).click() is None, timeout_s)
+
+
+def datasets(driver: WebDriver, css: str) -> list[dict[str, str]]:
+    """The ``data-*`` attributes of every element at ``css``, read in one script."""
+    return driver.execute_script(
+        "return Array.from(document.querySelectorAll(arguments[0]), e => ({...e.dataset}));", css
+    )
 
 
 def graphs_drawn(driver: WebDriver, container_id: str, n_graphs: int) -> bool:

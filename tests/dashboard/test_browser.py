@@ -14,6 +14,8 @@ from selenium.webdriver.remote.webdriver import WebDriver
 from tests.dashboard import fleet_data
 from tests.dashboard.browser import (
     FLEET_CELLS_CSS,
+    click,
+    datasets,
     graphs_drawn,
     plotly_data,
     serve_dashboard,
@@ -27,8 +29,13 @@ N_AXLEBOXES = 8 * fleet_data.CARS
 
 
 def cell_states(driver: WebDriver) -> dict[str, str]:
-    cells = driver.find_elements(By.CSS_SELECTOR, FLEET_CELLS_CSS)
-    return {c.get_attribute("data-axlebox"): c.get_attribute("data-state") for c in cells}
+    """Axlebox id -> shown state of every fleet cell, read in one script (the page refreshes
+    itself, so element handles kept across calls would go stale)."""
+    return driver.execute_script(
+        "return Object.fromEntries(Array.from(document.querySelectorAll(arguments[0]),"
+        " c => [c.dataset.axlebox, c.dataset.state]));",
+        FLEET_CELLS_CSS,
+    )
 
 
 def query_of(driver: WebDriver) -> dict[str, list[str]]:
@@ -44,20 +51,18 @@ def test_fleet_page_shows_every_axlebox_with_its_state_worst_first(
     assert states.pop(fleet_data.DEFECTIVE) == "alarm"
     assert states.pop(fleet_data.SILENT) == "no data"
     assert set(states.values()) == {"ok"}
-    badges = browser.find_element(By.ID, "fleet-count-badges")
-    assert badges.get_attribute("data-alarm") == "1"
-    assert badges.get_attribute("data-ok") == str(N_AXLEBOXES - 1)
-    rows = browser.find_elements(By.CSS_SELECTOR, "#fleet-worst tbody tr")
-    assert rows[0].get_attribute("data-axlebox") == fleet_data.DEFECTIVE
-    assert rows[-1].get_attribute("data-axlebox") == fleet_data.SILENT
+    [counts] = datasets(browser, "#fleet-count-badges")
+    assert counts["alarm"] == "1" and counts["ok"] == str(N_AXLEBOXES - 1)
+    rows = [row["axlebox"] for row in datasets(browser, "#fleet-worst tbody tr")]
+    assert rows[0] == fleet_data.DEFECTIVE and rows[-1] == fleet_data.SILENT
+    assert len(rows) == N_AXLEBOXES
     screenshot("fleet")
 
 
 def test_fleet_state_filter_is_a_deep_link(browser: WebDriver, dashboard_url: str) -> None:
     browser.get(f"{dashboard_url}/?train={fleet_data.TRAIN}&state=alarm")
     wait_for(browser, lambda d: cell_states(d) == {fleet_data.DEFECTIVE: "alarm"})
-    ok_box = browser.find_element(By.CSS_SELECTOR, "#fleet-states input[value='ok']")
-    browser.execute_script("arguments[0].click()", ok_box)
+    click(browser, "#fleet-states input[value='ok']")
     wait_for(browser, lambda d: query_of(d).get("state") == ["alarm,ok"])
     wait_for(browser, lambda d: set(cell_states(d).values()) == {"alarm", "ok"})
 
@@ -67,22 +72,18 @@ def test_defective_axlebox_shows_its_trend_and_bpfo_on_the_envelope_peak(
 ) -> None:
     browser.get(f"{dashboard_url}/?train={fleet_data.TRAIN}")
     wait_for(browser, lambda d: len(cell_states(d)) == N_AXLEBOXES)
-    browser.find_element(
-        By.CSS_SELECTOR, f"[data-axlebox='{fleet_data.DEFECTIVE}'] a.axlebox-cell"
-    ).click()
+    click(browser, f"[data-axlebox='{fleet_data.DEFECTIVE}'] a.axlebox-cell")
     wait_for(browser, lambda d: urlparse(d.current_url).path == f"/axlebox/{fleet_data.DEFECTIVE}")
     wait_for(browser, lambda d: graphs_drawn(d, "page", 5))
 
-    health = browser.find_element(By.CSS_SELECTOR, "#axlebox-health-state [data-state]")
-    assert health.get_attribute("data-state") == "alarm"
+    assert datasets(browser, "#axlebox-health-state [data-state]") == [{"state": "alarm"}]
     trend = {t["name"]: t for t in plotly_data(browser, "axlebox-trend-graph")}
     scores, thresholds = trend["BPFO score"]["y"], trend["BPFO threshold"]["y"]
     assert len(scores) == 8
     assert all(s < t for s, t in zip(scores[:4], thresholds[:4], strict=True))
     assert all(s > t for s, t in zip(scores[4:], thresholds[4:], strict=True))
 
-    diagnosis = browser.find_element(By.ID, "axlebox-diagnosis")
-    assert diagnosis.get_attribute("data-status") == "alarm"
+    assert datasets(browser, "#axlebox-diagnosis")[0]["status"] == "alarm"
     envelope = {t["name"]: t for t in plotly_data(browser, "axlebox-envelope-graph")}
     bpfo_hz = min(x for x in envelope["BPFO"]["x"] if x is not None)
     assert bpfo_hz == pytest.approx(fleet_data.MFPT_BPFO_HZ, rel=1e-3)
@@ -96,90 +97,88 @@ def test_defective_axlebox_shows_its_trend_and_bpfo_on_the_envelope_peak(
     screenshot("axlebox", height=2900)
 
 
+def diagnosis_shown(driver: WebDriver) -> dict[str, str] | None:
+    """``{"window", "status"}`` of the window the axlebox page shows (None while loading)."""
+    shown = datasets(driver, "#axlebox-diagnosis")
+    return shown[0] if shown else None
+
+
 def test_window_deep_link_shows_that_window(
     browser: WebDriver, dashboard_url: str, fleet: Backend
 ) -> None:
     with fleet.http(fleet.read_key) as http:
         windows = http.get(f"/api/v1/axleboxes/{fleet_data.DEFECTIVE}/windows").json()["items"]
-    first = windows[0]
-    assert first["status"] == "ok"
+    first, last = windows[0], windows[-1]
+    assert first["status"] == "ok" and last["status"] == "alarm"
     browser.get(f"{dashboard_url}/axlebox/{fleet_data.DEFECTIVE}?window={first['window_id']}")
-    wait_for(browser, lambda d: d.find_elements(By.ID, "axlebox-diagnosis"))
-    diagnosis = browser.find_element(By.ID, "axlebox-diagnosis")
-    assert diagnosis.get_attribute("data-window") == first["window_id"]
-    assert diagnosis.get_attribute("data-status") == "ok"
-    browser.find_element(By.ID, "axlebox-latest").click()
+    assert wait_for(browser, diagnosis_shown) == {"window": first["window_id"], "status": "ok"}
+    click(browser, "#axlebox-latest")
     wait_for(browser, lambda d: "window" not in query_of(d))
     wait_for(
-        browser,
-        lambda d: (
-            d.find_element(By.ID, "axlebox-diagnosis").get_attribute("data-window")
-            == windows[-1]["window_id"]
-        ),
+        browser, lambda d: diagnosis_shown(d) == {"window": last["window_id"], "status": "alarm"}
     )
 
 
-def _alarm_row(driver: WebDriver, alarm_id: int):
-    rows = driver.find_elements(By.CSS_SELECTOR, f"#alarms-list tr[data-alarm='{alarm_id}']")
-    return rows[0] if rows else None
+def open_alarm(fleet: Backend) -> dict:
+    with fleet.http(fleet.read_key) as http:
+        query = {"axlebox_id": fleet_data.DEFECTIVE}
+        return http.get("/api/v1/alarms", params=query).json()["items"][0]
+
+
+def alarm_listed(driver: WebDriver, alarm_id: int) -> bool:
+    return any(
+        row["alarm"] == str(alarm_id) for row in datasets(driver, "#alarms-list tr[data-alarm]")
+    )
 
 
 def test_acknowledging_an_alarm_changes_it_in_the_backend(
     browser: WebDriver, dashboard_url: str, fleet: Backend, screenshot
 ) -> None:
-    with fleet.http(fleet.read_key) as http:
-        alarm = http.get("/api/v1/alarms", params={"axlebox_id": fleet_data.DEFECTIVE}).json()[
-            "items"
-        ][0]
+    alarm = open_alarm(fleet)
     assert alarm["state"] == "open" and not alarm["acknowledged"]
     browser.get(f"{dashboard_url}/alarms?ack=no")
-    wait_for(browser, lambda d: _alarm_row(d, alarm["id"]))
+    wait_for(browser, lambda d: alarm_listed(d, alarm["id"]))
     screenshot("alarms")
+    ack_button = f"#alarms-list tr[data-alarm='{alarm['id']}'] button"
 
-    browser.find_element(By.ID, "alarms-by").send_keys("j.doe")
+    wait_for(browser, lambda d: d.find_element(By.ID, "alarms-by")).send_keys("j.doe")
     browser.find_element(By.ID, "alarms-admin-key").send_keys("axw_not_a_key")
-    _alarm_row(browser, alarm["id"]).find_element(By.TAG_NAME, "button").click()
-    wait_for(browser, lambda d: d.find_element(By.ID, "alarms-ack-comment").is_displayed())
-    browser.find_element(By.ID, "alarms-ack-comment").send_keys("inspect at depot")
-    browser.find_element(By.ID, "alarms-ack-confirm").click()
-    error = wait_for(
-        browser, lambda d: d.find_elements(By.CSS_SELECTOR, "#alarms-ack-error [data-error]")
-    )
-    assert "admin key" in error[0].text
+    click(browser, ack_button)
+    comment = wait_for(browser, lambda d: d.find_element(By.ID, "alarms-ack-comment"))
+    wait_for(browser, lambda d: comment.is_displayed())
+    comment.send_keys("inspect at depot")
+    click(browser, "#alarms-ack-confirm")
+    error = wait_for(browser, lambda d: datasets(d, "#alarms-ack-error [data-error]"))
+    assert error == [{"error": "unauthorized"}]
+    assert "admin key" in browser.find_element(By.ID, "alarms-ack-error").text
     with fleet.http(fleet.read_key) as http:
         assert not http.get(f"/api/v1/alarms/{alarm['id']}").json()["acknowledged"]
 
-    browser.find_element(By.ID, "alarms-ack-cancel").click()
+    click(browser, "#alarms-ack-cancel")
     wait_for(browser, lambda d: not d.find_elements(By.ID, "alarms-ack-confirm"))
     key_field = browser.find_element(By.ID, "alarms-admin-key")
     key_field.clear()
     key_field.send_keys(fleet.admin_key)
-    _alarm_row(browser, alarm["id"]).find_element(By.TAG_NAME, "button").click()
+    click(browser, ack_button)
     wait_for(browser, lambda d: d.find_element(By.ID, "alarms-ack-confirm").is_displayed())
-    browser.find_element(By.ID, "alarms-ack-confirm").click()
+    click(browser, "#alarms-ack-confirm")
     wait_for(browser, lambda d: d.find_elements(By.ID, "alarms-ack-done"))
     with fleet.http(fleet.read_key) as http:
         stored = http.get(f"/api/v1/alarms/{alarm['id']}").json()
     assert stored["acknowledged"] and stored["acknowledged_by"] == "j.doe"
     assert stored["ack_comment"] == "inspect at depot"
-    wait_for(browser, lambda d: _alarm_row(d, alarm["id"]) is None)  # filter: not acknowledged
+    wait_for(browser, lambda d: not alarm_listed(d, alarm["id"]))  # filter: not acknowledged
 
 
 def test_alarm_links_to_the_axlebox_at_the_alarming_window(
     browser: WebDriver, dashboard_url: str, fleet: Backend
 ) -> None:
-    with fleet.http(fleet.read_key) as http:
-        alarm = http.get("/api/v1/alarms", params={"axlebox_id": fleet_data.DEFECTIVE}).json()[
-            "items"
-        ][0]
+    alarm = open_alarm(fleet)
     browser.get(f"{dashboard_url}/alarms?state=all")
-    row = wait_for(browser, lambda d: _alarm_row(d, alarm["id"]))
-    row.find_element(By.CSS_SELECTOR, "a.alarm-link").click()
+    click(browser, f"#alarms-list tr[data-alarm='{alarm['id']}'] a.alarm-link")
     wait_for(browser, lambda d: query_of(d).get("window") == [alarm["last_window_id"]])
-    wait_for(browser, lambda d: d.find_elements(By.ID, "axlebox-diagnosis"))
-    diagnosis = browser.find_element(By.ID, "axlebox-diagnosis")
-    assert diagnosis.get_attribute("data-window") == alarm["last_window_id"]
-    assert diagnosis.get_attribute("data-status") == "alarm"
+    shown = wait_for(browser, diagnosis_shown)
+    assert shown == {"window": alarm["last_window_id"], "status": "alarm"}
 
 
 def test_new_windows_appear_without_reloading(
@@ -204,20 +203,23 @@ def test_new_windows_appear_without_reloading(
     assert sum(k.startswith("T02-") for k in cell_states(browser)) == 8
 
 
+def error_shown(driver: WebDriver) -> list[dict[str, str]]:
+    return datasets(driver, "[data-error]")
+
+
 def test_unreachable_backend_and_wrong_key_give_a_clear_message(
     browser: WebDriver, fleet: Backend, screenshot
 ) -> None:
     dead = f"http://127.0.0.1:{free_port()}"
     with serve_dashboard(dead, "any-key") as url:
         browser.get(url + "/")
-        alert = wait_for(browser, lambda d: d.find_elements(By.CSS_SELECTOR, "[data-error]"))
-        assert alert[0].get_attribute("data-error") == "unreachable"
-        assert "Backend unreachable" in alert[0].text and dead in alert[0].text
+        assert wait_for(browser, error_shown) == [{"error": "unreachable"}]
+        text = browser.find_element(By.CSS_SELECTOR, "[data-error]").text
+        assert "Backend unreachable" in text and dead in text
         screenshot("error")
         browser.get(url + f"/axlebox/{fleet_data.DEFECTIVE}")
-        wait_for(browser, lambda d: len(d.find_elements(By.CSS_SELECTOR, "[data-error]")) == 4)
+        wait_for(browser, lambda d: error_shown(d) == [{"error": "unreachable"}] * 4)
     with serve_dashboard(fleet.url, "axw_wrong_key") as url:
         browser.get(url + "/alarms")
-        alert = wait_for(browser, lambda d: d.find_elements(By.CSS_SELECTOR, "[data-error]"))
-        assert alert[0].get_attribute("data-error") == "unauthorized"
-        assert "--api-key" in alert[0].text
+        assert wait_for(browser, error_shown) == [{"error": "unauthorized"}]
+        assert "--api-key" in browser.find_element(By.CSS_SELECTOR, "[data-error]").text

@@ -65,3 +65,18 @@ def test_a_wheel_sees_no_seam_where_the_ring_track_closes() -> None:
     dynamic = w_long.wheel_rail_forces[0, around] - w_long.wheel_rail_forces[0, around].mean()
     assert np.max(np.abs(difference)) < 0.05 * np.max(np.abs(dynamic)) + 1.0
     assert np.max(np.abs(dynamic)) > 50.0  # fastening passing does vary the load
+
+
+def test_a_lateral_disturbance_dies_out_at_350_kmh() -> None:
+    """Kinematic stability: wheelset 1 pushed 3 mm sideways on smooth track returns to the
+    centre (a sign error in creep, conicity or the suspensions makes it hunt instead)."""
+    sim = Simulation(smooth(350.0))
+    table = sim.assembled.index.dof_table
+    lateral = [table[sim.assembled.model.ws_body[w], 1] for w in range(4)]
+    sim.x[lateral[0]] += 0.003
+    sim.advance(0.6)
+    early = max(abs(sim.x[i]) for i in lateral)
+    sim.advance(0.6)
+    late = max(abs(sim.x[i]) for i in lateral)
+    assert early < 0.001
+    assert late < 0.5 * early

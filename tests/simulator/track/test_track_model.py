@@ -155,7 +155,7 @@ def test_compiled_track_forces_equal_the_dense_model(track: TrackParameters) -> 
         VehicleParameters(),
         track,
         ContactParameters(),
-        axlebox_connection.pack_params(VehicleParameters().connection),
+        np.tile(axlebox_connection.pack_params(VehicleParameters().connection), (8, 1)),
         [np.zeros((0, 5))] * 8,
     )
     rng = np.random.default_rng(5)

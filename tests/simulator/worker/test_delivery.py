@@ -22,7 +22,7 @@ from simulator.worker.progress import DeliveryStats
 from simulator.worker.runner import FatalError, register_fleet
 from simulator.worker.sender import StopSignal, deliver
 
-from .conftest import LiveBackend
+from .conftest import LiveBackend, free_port
 
 FAST_RETRY = RetryPolicy(base_s=0.05, max_s=0.2, timeout_s=10.0)
 
@@ -140,18 +140,16 @@ def test_a_stop_sends_what_is_due_and_discards_what_was_simulated_ahead(
     client.close()
 
 
-def test_abort_while_the_backend_is_down_keeps_the_queue(
-    shared_backend: LiveBackend, tmp_path: Path
-) -> None:
+def test_abort_while_the_backend_is_unreachable_keeps_the_queue(tmp_path: Path) -> None:
     signals, stats = StopSignal(), DeliveryStats()
-    client = registered_client(shared_backend, signals, "T05")
-    shared_backend.stop()
+    nobody = f"http://127.0.0.1:{free_port()}"  # nothing listens there
+    client = BackendClient(nobody, "axw_000000000000_key", signals.abort, FAST_RETRY)
+    client.on_retry = lambda reason: stats.add("retries")
     queue = fill(tmp_path / "q", noise_windows(3, axlebox="T05-C1-B1-A1-L"))
     threading.Timer(0.5, signals.abort.set).start()
     deliver(queue, client, stats, signals, production_done=lambda: True)
-    assert (stats.sent, len(queue)) == (0, 3)
+    assert (stats.sent, len(queue)) == (0, 3) and stats.retries >= 2
     client.close()
-    shared_backend.start()
 
 
 def test_a_key_the_backend_refuses_stops_the_registration_with_the_reason(
