@@ -2,7 +2,10 @@
 
 Targets (issue #3): fixed band <= 8x one rfft of the same length, automatic band <= 40x.
 Both are measured in the same run, single-threaded, in CPU time, best of several rounds, on the
-synthetic outer-race window of the test suite. Run: ``.venv/bin/python bench/bench_detection.py``.
+synthetic outer-race window of the test suite. Also measured: the FFTs alone that the
+fixed-band path needs (plain and tapered rfft, the envelope's inverse FFT and rfft, the
+band-passed signal's irfft), the floor of that path.
+Run: ``.venv/bin/python bench/bench_detection.py``.
 """
 
 from __future__ import annotations
@@ -15,9 +18,11 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 import sys
 import time
 import timeit
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
+import scipy.fft as sfft
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
@@ -41,6 +46,33 @@ def best_times(funcs: dict[str, object], numbers: dict[str, int]) -> dict[str, f
     return best
 
 
+FFTCall = tuple[Callable, np.ndarray, tuple, dict]
+
+
+def recorded_ffts(run: Callable[[], object]) -> list[FFTCall]:
+    """The scipy.fft calls ``run`` makes: (function, a copy of the input, args, kwargs), without
+    ``overwrite_x`` so that replaying them leaves the copies intact."""
+    calls: list[FFTCall] = []
+    originals = {name: getattr(sfft, name) for name in ("rfft", "irfft", "fft", "ifft")}
+
+    def recording(func: Callable) -> Callable:
+        def wrapper(data: np.ndarray, *args: object, **kwargs: object) -> np.ndarray:
+            kept = {k: v for k, v in kwargs.items() if k != "overwrite_x"}
+            calls.append((func, np.array(data), args, kept))
+            return func(data, *args, **kwargs)
+
+        return wrapper
+
+    try:
+        for name, func in originals.items():
+            setattr(sfft, name, recording(func))
+        run()
+    finally:
+        for name, func in originals.items():
+            setattr(sfft, name, func)
+    return calls
+
+
 def main() -> None:
     bearing = get_bearing("axlebox-trb-130x240")
     shaft = shaft_rate_hz(300.0, 0.46)
@@ -49,18 +81,27 @@ def main() -> None:
     auto = DetectionConfig()
     for config in (fixed, auto):
         diagnose(x, FS, shaft, bearing, config)
+    calls = recorded_ffts(lambda: diagnose(x, FS, shaft, bearing, fixed))
+
+    def fixed_band_ffts() -> None:
+        for func, data, args, kwargs in calls:
+            func(data, *args, **kwargs)
+
     times = best_times(
         {
             "fft": lambda: np.fft.rfft(x),
+            "floor": fixed_band_ffts,
             "fixed": lambda: diagnose(x, FS, shaft, bearing, fixed),
             "auto": lambda: diagnose(x, FS, shaft, bearing, auto),
         },
-        {"fft": 200, "fixed": 20, "auto": 10},
+        {"fft": 200, "floor": 40, "fixed": 20, "auto": 10},
     )
     t_fft, t_fixed, t_auto = times["fft"], times["fixed"], times["auto"]
     print(f"window: {x.size} samples (1 s at {FS:g} Hz), numpy {np.__version__}")
     print(f"one numpy.fft.rfft:      {t_fft * 1e6:8.1f} us")
     print(f"diagnose, fixed band: {t_fixed * 1e3:6.2f} ms = {t_fixed / t_fft:5.1f} x (target 8)")
+    t_floor = times["floor"]
+    print(f"its FFTs alone:       {t_floor * 1e3:6.2f} ms = {t_floor / t_fft:5.1f} x")
     print(f"diagnose, automatic:  {t_auto * 1e3:6.2f} ms = {t_auto / t_fft:5.1f} x (target 40)")
 
 

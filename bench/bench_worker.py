@@ -129,7 +129,9 @@ def bench_end_to_end(backend: Backend, folder: Path, run_s: float) -> tuple[floa
     command = [sys.executable, "-m", "axlewatch", "worker", "--fast", "--backend", backend.url]
     command += ["--api-key", backend.key, "--queue-dir", str(folder / "e2e"), str(fleet_path)]
     started = time.perf_counter()
-    result = subprocess.run(command, capture_output=True, text=True, check=True)
+    result = subprocess.run(command, capture_output=True, text=True)
+    if result.returncode != 0:
+        raise RuntimeError(f"worker failed ({result.returncode}):\n{result.stderr[-3000:]}")
     elapsed = time.perf_counter() - started
     sent = int(re.findall(r"\| sent (\d+)", result.stderr)[-1])
     return sent / elapsed, sent

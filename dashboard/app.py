@@ -155,5 +155,5 @@ def run(
 ) -> None:
     """Serve the dashboard with waitress in this thread until interrupted."""
     server = _server(create_app(backend_url, api_key, admin_key), host, port, threads, {})
-    log.info("dashboard on http://%s:%d for backend %s", host, server.effective_port, backend_url)
+    log.info("dashboard on http://%s:%s for backend %s", host, server.effective_port, backend_url)
     server.run()

@@ -22,7 +22,7 @@ from typing import Any, cast
 
 import numpy as np
 from pydantic import ValidationError
-from sqlalchemy import CursorResult, insert, select, update
+from sqlalchemy import CursorResult, Table, insert, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -160,8 +160,8 @@ def run_detection(
 def insert_row(session: Session, row: Base) -> None:
     """INSERT a fully populated new row with one Core statement, without the ORM unit of work
     (the ingestion hot path); the object stays a transient, read-only record."""
-    columns = row.__table__.columns
-    session.execute(insert(type(row)), [{c.key: getattr(row, c.key) for c in columns}])
+    table = cast(Table, row.__table__)
+    session.execute(insert(table), [{c.key: getattr(row, c.key) for c in table.columns}])
 
 
 def store_window(session: Session, data: WindowData, bearing_id: int, shaft_hz: float) -> Window:

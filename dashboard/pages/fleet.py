@@ -89,27 +89,18 @@ def layout(query: dict[str, str]) -> html.Div:
 
 
 def _cell(item: dict[str, Any]) -> html.Div:
+    """One axlebox: a link to its page, coloured by state, with its evidence as tooltip."""
     state = item_state(item)
     style = STATE_STYLES[state]
     scores = item.get("indicators") or {}
-    tip = (
-        f"{item['axlebox_id']}: {style.label}"
-        + (
-            f", open alarm: {', '.join(item['open_alarm_faults'])}"
-            if item.get("open_alarm_faults")
-            else ""
-        )
-        + (
-            f", BPFO {scores['bpfo']:.1f}, BPFI {scores['bpfi']:.1f}"
-            if scores.get("bpfo") is not None
-            else ""
-        )
-        + (
-            f", last window {display_time(item['last_window_at'])}"
-            if item.get("last_window_at")
-            else ""
-        )
-    )
+    parts = [f"{item['axlebox_id']}: {style.label}"]
+    if item.get("open_alarm_faults"):
+        parts.append(f"open alarm: {', '.join(item['open_alarm_faults'])}")
+    if scores:
+        parts.append(f"BPFO {_number(scores.get('bpfo'))}, BPFI {_number(scores.get('bpfi'))}")
+    if item.get("last_window_at"):
+        parts.append(f"last window {display_time(item['last_window_at'])}")
+    tip = ", ".join(parts)
     link = dcc.Link(
         f"{style.glyph} {item['side']}",
         href=axlebox_href(item["axlebox_id"]),

@@ -46,7 +46,9 @@ def test_dashboard_command_serves_the_app(clean_env: Path) -> None:
         assert f"backend http://127.0.0.1:{backend_port}" in json.dumps(layout.json())
     finally:
         process.terminate()
-        process.wait(timeout=10)
+        output = process.communicate(timeout=10)[0].decode()
+    assert f"dashboard on http://127.0.0.1:{port} for backend" in output
+    assert "Traceback" not in output and "Logging error" not in output
 
 
 @pytest.mark.parametrize(
