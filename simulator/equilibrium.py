@@ -12,6 +12,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
+from simulator.bearing.load_zone import solve_load_zone
 from simulator.forces import N_WHEELS, accelerations
 from simulator.model import AssembledModel
 from simulator.parameters import GRAVITY_M_S2
@@ -74,6 +75,12 @@ def initial_guess(
     table = assembled.index.dof_table
     lowering = m.hertz_g * wheel_load_n ** (2.0 / 3.0)
     grid_x = irr_x0 + irr_dx * np.arange(irr.shape[1])
+    no_defects = np.zeros((0, m.defects.shape[2]))
+    load = np.array([0.0, 0.0, wheel_load_n])
+    drop = [
+        solve_load_zone(m.bearing_params[k], no_defects, load).rel_disp_m[2]
+        for k in range(N_WHEELS)
+    ]
     wheelset_z = []
     for w in range(4):
         row = table[m.ws_body[w]]
@@ -86,7 +93,8 @@ def initial_guess(
         for side, sign in ((0, 1.0), (1, -1.0)):
             box = table[m.ab_body[2 * w + side]]
             x[box[Z]] = x[row[Z]] + sign * m.journal_half * x[row[ROLL]]
-            x[box[Z]] -= wheel_load_n / assembled.vehicle.connection.stiffness_radial_n_m
+            x[box[Z]] -= drop[2 * w + side]
+            x[table[m.housing_body[2 * w + side], Z]] = x[box[Z]]
     half_base = assembled.vehicle.half_wheelbase_m
     frame_z = []
     for i, body in enumerate(assembled.index.bodies):

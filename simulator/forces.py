@@ -1,7 +1,7 @@
 """The compiled force evaluation: state → accelerations of every DOF (diagonal mass).
 
 Force elements, in order: gravity and the d'Alembert force −m·a_ref of the moving reference
-frame; suspensions; the 8 axlebox–journal connections; the traction torque on each
+frame; suspensions; the 8 axlebox tapered roller bearings; the traction torque on each
 wheelset, T = (M/4·r0 + I_spin/r0)·(a_ref − 2ω·ẋ_car − ω²·x_car) (a placeholder for the
 motor and gear train of part 2, which replaces it — add further force elements after it);
 rail and slab modal forces; rail pads and CA mortar; wheel–rail contact (Hertz normal
@@ -17,11 +17,11 @@ from collections import namedtuple
 import numba
 import numpy as np
 
+from simulator.bearing.tapered_roller import bearing_force
 from simulator.contact.creep import saturated_creep_forces_n
 from simulator.contact.hertz import hertz_normal_force_n
 from simulator.contact.wheel_profile import flange_force_n, rolling_radius_m
 from simulator.track.rail_modes import shapes_at
-from simulator.vehicle.axlebox_connection import bearing_force
 from simulator.vehicle.suspension import add_suspension_forces
 
 N_WHEELS = 8
@@ -262,7 +262,7 @@ def _sparse_subtract(rows, cols, vals, w, out):
 
 @numba.njit(cache=True, fastmath=True)
 def _axlebox_forces(m, x, v, f, sc):
-    """The 8 axlebox–journal connections (force on the axlebox, reaction on the journal)."""
+    """The 8 axlebox tapered roller bearings (force on the axlebox, reaction on the journal)."""
     for k in range(N_WHEELS):
         ws = m.dof[m.ws_body[k // 2]]
         ab = m.dof[m.ab_body[k]]

@@ -37,10 +37,11 @@ def reference_motion(profile_t, profile_v, profile_x, t):
 
 @numba.njit(cache=True)
 def record_raw(m, a, acc_ref, wheel_forces, raw):
-    """The 40 raw channels: axlebox z, y, x acceleration (x absolute), wheel normal, lateral."""
+    """The 40 raw channels: vertical acceleration at the sensor (the housing mode's z), axlebox
+    y, x acceleration (x absolute), wheel normal, lateral force."""
     for k in range(N_WHEELS):
         row = m.dof[m.ab_body[k]]
-        raw[k] = a[row[2]]
+        raw[k] = a[m.dof[m.housing_body[k], 2]]
         raw[N_WHEELS + k] = a[row[1]]
         raw[2 * N_WHEELS + k] = a[row[0]] + acc_ref
         raw[3 * N_WHEELS + k] = wheel_forces[k]

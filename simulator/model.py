@@ -59,7 +59,8 @@ Model = namedtuple(
         "ws_body",  # (4,) body index of the wheelsets
         "ws_x_nominal",  # (4,) m from the car centre
         "ab_body",  # (8,) body index of the axleboxes
-        "bearing_params",  # (8, n_params): packed parameters of each axlebox connection
+        "housing_body",  # (8,) body index of the axlebox housing modes (the sensors)
+        "bearing_params",  # (8, n_params): packed tapered-roller parameters of each axlebox
         "defects",  # (8, n_max, n_cols)
         "n_defects",  # (8,) int64
         "traction_per_acc",  # N·m per m/s² of reference acceleration, per wheelset
@@ -222,6 +223,9 @@ def assemble(
     table = suspension_table(vehicle, bodies)
     ws_body = np.array([i for i, b in enumerate(bodies) if b.kind == "wheelset"], dtype=np.int64)
     ab_body = np.array([i for i, b in enumerate(bodies) if b.kind == "axlebox"], dtype=np.int64)
+    housing_body = np.array(
+        [i for i, b in enumerate(bodies) if b.kind == "housing"], dtype=np.int64
+    )
     n_cols = max(t.shape[1] for t in defects) if defects else 1
     n_max = max(1, max(t.shape[0] for t in defects))
     defect_table = np.zeros((8, n_max, n_cols))
@@ -252,6 +256,7 @@ def assemble(
         ws_body=ws_body,
         ws_x_nominal=np.array(wheelset_positions_m(vehicle)),
         ab_body=ab_body,
+        housing_body=housing_body,
         bearing_params=np.ascontiguousarray(bearing_params, dtype=np.float64),
         defects=defect_table,
         n_defects=np.array([t.shape[0] for t in defects], dtype=np.int64),

@@ -50,6 +50,17 @@ class AxleboxParameters:
     mass_kg: float = 50.0  # assumed (design §8)
     pitch_inertia_kg_m2: float = 1.0  # assumed
     pitch_restraint_n_m_rad: float = 1.0e6  # assumed: swing-arm bush against axlebox pitch
+    # the housing's first local (bending) mode under the sensor, one vertical modal DOF on the
+    # rigid axlebox: its modal mass is part of ``mass_kg``; the impacts of a defect ring it
+    housing_modal_mass_kg: float = 2.0  # assumed
+    housing_mode_hz: float = 5_000.0  # assumed: cast axlebox housings ring at 2–8 kHz
+    housing_damping_ratio: float = 0.02  # assumed: cast steel with bolted joints
+
+    def __post_init__(self) -> None:
+        if not 0 < self.housing_modal_mass_kg < self.mass_kg:
+            raise ValueError("housing modal mass must be positive and below the axlebox mass")
+        if not self.housing_mode_hz > 0 or not 0 <= self.housing_damping_ratio < 1:
+            raise ValueError("housing mode needs a positive frequency and damping ratio in [0, 1)")
 
 
 @dataclass(frozen=True)
@@ -81,16 +92,6 @@ class SecondarySuspension:
 
 
 @dataclass(frozen=True)
-class AxleboxConnection:
-    """The linear axlebox–journal spring–damper of part 1 (replaced by the roller bearing)."""
-
-    stiffness_radial_n_m: float = 1.0e9  # assumed: order of a loaded TRB's radial stiffness
-    stiffness_axial_n_m: float = 3.0e8  # assumed
-    damping_radial_n_s_m: float = 2.0e4  # assumed
-    damping_axial_n_s_m: float = 1.0e4  # assumed
-
-
-@dataclass(frozen=True)
 class VehicleParameters:
     carbody: CarbodyParameters = field(default_factory=CarbodyParameters)
     frame: BogieFrameParameters = field(default_factory=BogieFrameParameters)
@@ -98,7 +99,6 @@ class VehicleParameters:
     axlebox: AxleboxParameters = field(default_factory=AxleboxParameters)
     primary: PrimarySuspension = field(default_factory=PrimarySuspension)
     secondary: SecondarySuspension = field(default_factory=SecondarySuspension)
-    connection: AxleboxConnection = field(default_factory=AxleboxConnection)
     half_bogie_spacing_m: float = 8.75
     half_wheelbase_m: float = 1.25
 

@@ -10,6 +10,7 @@ sets the static equilibrium. Each window is one call of the compiled Zhai loop.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -17,7 +18,8 @@ from typing import Any
 
 import numpy as np
 
-from simulator.bearing.defects import Race, pack_defects
+from simulator.bearing import tapered_roller
+from simulator.bearing.defects import Race, RacewayDefect, pack_defects
 from simulator.equilibrium import static_equilibrium
 from simulator.forces import N_CHANNELS, N_WHEELS, accelerations, make_scratch
 from simulator.integrator import integrate_window, record_raw, reference_motion
@@ -26,7 +28,6 @@ from simulator.parameters import SpeedProfile
 from simulator.scenario import Scenario
 from simulator.sensor import anti_alias_taps, group_delay_s, time_step_s
 from simulator.track.irregularity import make_irregularity
-from simulator.vehicle import axlebox_connection
 from simulator.vehicle.bodies import AXLEBOX_NAMES
 
 KMH = 1 / 3.6
@@ -93,6 +94,17 @@ def truth_of(scenario: Scenario) -> dict[str, list[dict[str, Any]]]:
     }
 
 
+def bearing_rows(scenario: Scenario) -> np.ndarray:
+    """One packed ``tapered_roller`` parameter row per axlebox, (8, n): the scenario's bearing,
+    each with its own roller-slip seed drawn from (scenario seed, bearing slip seed, axlebox)."""
+    rows = []
+    for k in range(len(AXLEBOX_NAMES)):
+        seed = np.random.SeedSequence([scenario.seed, scenario.bearing.slip_seed, k])
+        bearing = dataclasses.replace(scenario.bearing, slip_seed=int(seed.generate_state(1)[0]))
+        rows.append(tapered_roller.pack_params(bearing))
+    return np.array(rows)
+
+
 class Simulation:
     """The vehicle–track model of ``scenario``, at static equilibrium at t = 0."""
 
@@ -100,11 +112,7 @@ class Simulation:
         self.scenario = scenario
         defects = [pack_defects(scenario.defects.get(name, ())) for name in AXLEBOX_NAMES]
         self.assembled: AssembledModel = assemble(
-            scenario.vehicle,
-            scenario.track,
-            scenario.contact,
-            np.tile(axlebox_connection.pack_params(scenario.vehicle.connection), (8, 1)),
-            defects,
+            scenario.vehicle, scenario.track, scenario.contact, bearing_rows(scenario), defects
         )
         self._truth = truth_of(scenario)
         self.dt_s = time_step_s(scenario.sensor)

@@ -21,6 +21,7 @@ from typing import Any
 import tomli_w
 
 from simulator.bearing.defects import Race, RacewayDefect
+from simulator.bearing.geometry import TaperedRollerBearing
 from simulator.parameters import (
     ContactParameters,
     IrregularityParameters,
@@ -40,6 +41,7 @@ class Scenario:
     vehicle: VehicleParameters = field(default_factory=VehicleParameters)
     track: TrackParameters = field(default_factory=TrackParameters)
     contact: ContactParameters = field(default_factory=ContactParameters)
+    bearing: TaperedRollerBearing = field(default_factory=TaperedRollerBearing)  # all 8 axleboxes
     irregularity: IrregularityParameters = field(default_factory=IrregularityParameters)
     speed: SpeedProfile = field(default_factory=SpeedProfile)
     sensor: SensorParameters = field(default_factory=SensorParameters)

@@ -151,7 +151,8 @@ def _validate(
         raise DetectionError(f"the window must be one-dimensional, got shape {signal.shape}")
     if signal.size == 0:
         raise DetectionError("the window is empty")
-    mean = float(signal.mean())
+    with np.errstate(over="ignore", invalid="ignore"):
+        mean = float(signal.mean())
     if not math.isfinite(mean):  # a NaN or infinite sample makes the mean so: one pass, not two
         bad = int(np.count_nonzero(~np.isfinite(signal)))
         if bad:

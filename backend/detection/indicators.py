@@ -193,7 +193,7 @@ def log_chi2_sf_even(x: np.ndarray, j: np.ndarray) -> np.ndarray:
     underflows (below 1e-300: very strong evidence), the exact series
     P = exp(-x/2) sum_{i<j} (x/2)^i / i!, summed in the log domain."""
     half = np.asarray(x, dtype=float) / 2
-    j = np.asarray(j)
+    j = np.broadcast_to(j, half.shape)
     q = gammaincc(j, half)
     out = np.log(np.maximum(q, 1e-300))
     small = q < 1e-300
@@ -275,15 +275,21 @@ class CombScan:
 
     def best_combs(self, counted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Best comb of each family in each band over its ``counted`` (B, C, J) lines, and
-        its ln Fisher p-value, both (B, F); ties go to the first comb. A sideband pair counts
-        once (each member half)."""
+        its ln Fisher p-value, both (B, F). A sideband pair counts once (each member half).
+
+        A comb's p-value falls with its Fisher sum T and rises with its number of lines J, so
+        only the largest T for each J can win: the chi-square tail is evaluated for those.
+        """
         t = self.table
         counted = counted & counted[..., t.partner]
-        n_lines = np.rint(counted @ t.counts).astype(int)
+        n_lines = np.rint(counted @ t.counts)
         fisher = np.where(counted, self.log_p, 0.0) @ (-2.0 * t.member)
-        # no line: fisher = 0 and Q(1, 0) = 1, so ln p = 0
-        log_p = log_chi2_sf_even(fisher, np.maximum(n_lines, 1))
-        return np.argmin(log_p, axis=1), log_p.min(axis=1)
+        js = np.arange(1, max(int(n_lines.max()), 1) + 1)
+        per_j = np.where(n_lines[..., None] == js, fisher[..., None], -1.0).max(axis=1)
+        log_p = np.where(per_j >= 0, log_chi2_sf_even(np.maximum(per_j, 0.0), js), 0.0)
+        best_j = np.argmin(log_p, axis=-1)
+        score = np.where(n_lines == (best_j + 1)[:, None, :], fisher, -1.0)
+        return np.argmax(score, axis=1), log_p.min(axis=-1)
 
 
 def scan(

@@ -57,7 +57,10 @@ def layout(query: dict[str, str], has_admin_key: bool) -> html.Div:
                 [
                     dbc.Label("Train"),
                     dcc.Dropdown(
-                        id="alarms-train", value=query.get("train"), placeholder="All trains"
+                        id="alarms-train",
+                        value=query.get("train"),
+                        options=[query["train"]] if "train" in query else [],
+                        placeholder="All trains",
                     ),
                 ],
                 md=3,

@@ -61,6 +61,8 @@ def layout(query: dict[str, str]) -> html.Div:
                             dcc.Dropdown(
                                 id="fleet-train",
                                 value=query.get("train"),
+                                # the train of the URL shows at once, before the list arrives
+                                options=[query["train"]] if "train" in query else [],
                                 placeholder="All trains",
                                 clearable=True,
                             ),

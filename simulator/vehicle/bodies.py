@@ -34,7 +34,8 @@ class Body:
 
 
 def car_bodies(vehicle: VehicleParameters) -> list[Body]:
-    """Carbody, 2 bogie frames, 4 wheelsets, 8 axleboxes (wheelsets numbered from the front)."""
+    """Carbody, 2 bogie frames, 4 wheelsets, 8 axleboxes and their 8 housing modes (the
+    sensor sits on the housing; wheelsets numbered from the front)."""
     c, f, w, a = vehicle.carbody, vehicle.frame, vehicle.wheelset, vehicle.axlebox
     all6 = (True,) * 6
     bodies = [
@@ -78,8 +79,21 @@ def car_bodies(vehicle: VehicleParameters) -> list[Body]:
                 f"axlebox {name}",
                 "axlebox",
                 (True, True, True, False, True, False),
-                a.mass_kg,
+                a.mass_kg - a.housing_modal_mass_kg,
                 (0.0, a.pitch_inertia_kg_m2, 0.0),
+                (xw, side * w.journal_half_span_m, w.wheel_radius_m),
+            )
+        )
+    for k, name in enumerate(AXLEBOX_NAMES):
+        xw = wheelset_positions_m(vehicle)[k // 2]
+        side = 1.0 if k % 2 == 0 else -1.0
+        bodies.append(
+            Body(
+                f"housing {name}",
+                "housing",
+                (False, False, True, False, False, False),
+                a.housing_modal_mass_kg,
+                (0.0, 0.0, 0.0),
                 (xw, side * w.journal_half_span_m, w.wheel_radius_m),
             )
         )

@@ -7,8 +7,9 @@ model runs on from window to window; when the speed changes by more than
 ``SPEED_STEP_M_S`` or a growing defect reaches its next ``WIDTH_STEP_M`` step, the model
 is built afresh at the new state (the simulator fixes the defects at construction and its
 speed changes must be continuous, which a jump of one period's acceleration is not) and
-``SETTLE_S`` of it is discarded before the window. A train of several cars simulates the
-same car model once per car, each with its own seed (track irregularity and roller slip).
+``SETTLE_S`` of it is discarded before the window; each build has its own seed, so it
+meets another stretch of track. A train of several cars simulates the same car model once
+per car, each with its own seeds (track irregularity and roller slip).
 """
 
 from __future__ import annotations
@@ -28,12 +29,12 @@ from simulator.worker.schedule import PlannedWindow, defect_width_at
 SPEED_STEP_M_S = 0.5 / KMH_PER_M_S
 WIDTH_STEP_M = 0.1e-3
 SETTLE_S = 0.1
-SEED_STRIDE_PER_CAR = 1000
 
 
-def car_seed(train: TrainSpec, car: int) -> int:
-    """Seed of car ``car`` of ``train``: distinct per car and per train."""
-    return train.seed * SEED_STRIDE_PER_CAR + car
+def car_seed(train: TrainSpec, car: int, build: int = 0) -> int:
+    """Seed of the ``build``-th model of car ``car`` of ``train`` (32 bits from numpy's
+    SeedSequence of the three): each car, and each rebuild of it, meets other track."""
+    return int(np.random.SeedSequence([train.seed, car, build]).generate_state(1)[0])
 
 
 def car_defects(train: TrainSpec, car: int) -> dict[str, DefectSpec]:
@@ -47,7 +48,12 @@ def car_defects(train: TrainSpec, car: int) -> dict[str, DefectSpec]:
 
 
 def scenario_for(
-    fleet: Fleet, train: TrainSpec, car: int, speed_m_s: float, widths_m: dict[str, float]
+    fleet: Fleet,
+    train: TrainSpec,
+    car: int,
+    speed_m_s: float,
+    widths_m: dict[str, float],
+    build: int = 0,
 ) -> Scenario:
     """The simulator scenario of one car at constant ``speed_m_s``: the fleet's track and
     sensor, the train's wheels and seed, the defects present with these widths (m)."""
@@ -73,7 +79,7 @@ def scenario_for(
         irregularity=irregularity,
         sensor=SensorParameters(sample_rate_hz=fleet.sensor.sample_rate_hz),
         speed=SpeedProfile.constant(speed_m_s * KMH_PER_M_S),
-        seed=car_seed(train, car),
+        seed=car_seed(train, car, build),
         defects=defects,
     )
 
@@ -85,6 +91,7 @@ class CarSimulation:
         self.fleet, self.train, self.car = fleet, train, car
         self.defects = car_defects(train, car)
         self.simulation: Simulation | None = None
+        self.builds = 0
         self.state: tuple[float, tuple[float | None, ...]] | None = None
 
     def model_state(self, planned: PlannedWindow) -> tuple[float, tuple[float | None, ...]]:
@@ -112,8 +119,9 @@ class CarSimulation:
                 for name, width in zip(self.defects, widths, strict=True)
                 if width is not None
             }
-            scenario = scenario_for(self.fleet, self.train, self.car, speed, present)
+            scenario = scenario_for(self.fleet, self.train, self.car, speed, present, self.builds)
             self.simulation = Simulation(scenario)
+            self.builds += 1
             self.simulation.advance(SETTLE_S)
             self.state = state
         window = self.simulation.advance(self.fleet.sensor.window_s)

@@ -159,9 +159,14 @@ class SimulationProcesses:
             return True
         return not any(p.is_alive() for p in self.processes)
 
-    def failed(self) -> int:
-        """How many processes ended with an error (not counting those killed by ``stop``)."""
-        return sum(p.exitcode not in (0, None) and p.pid not in self.killed for p in self.processes)
+    def failures(self) -> list[str]:
+        """``name: exit code`` of each process that ended with an error (not counting those
+        killed by ``stop``); a negative code is the signal that ended it."""
+        return [
+            f"{p.name}: exit code {p.exitcode}"
+            for p in self.processes
+            if p.exitcode not in (0, None) and p.pid not in self.killed
+        ]
 
     def stop(self, timeout_s: float = 1.0) -> None:
         """Ask every process to end; kill those still busy after ``timeout_s`` (a window

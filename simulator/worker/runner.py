@@ -200,9 +200,9 @@ def run_worker(fleet: Fleet, options: WorkerOptions, signals: StopSignal) -> Run
         for sender in senders:
             sender.start()
         watch(run, senders, simulation)
-        failed = simulation.failed() if simulation else 0
+        failed = simulation.failures() if simulation else []
         if failed:
-            log.error("%d simulation process(es) failed (their errors are above)", failed)
+            log.error("simulation process(es) failed: %s", ", ".join(failed))
         completed = not signals.stop.is_set() and not failed
         return RunSummary(run.snapshot(), completed)
     finally:

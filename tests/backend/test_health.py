@@ -148,3 +148,17 @@ def test_baseline_learns_from_healthy_windows_and_trend_is_relative(
     ]
     assert points[-1]["relative"]["rms"] == pytest.approx(2.0, rel=0.05)
     assert points[0]["relative"]["rms"] == pytest.approx(1.0, rel=0.05)
+
+
+def test_late_windows_take_their_place_in_time(
+    client: TestClient, keys: dict[str, str], train: dict
+) -> None:
+    key = keys["ingest"]
+    results = [ingest(client, key, outer_race_fault(30 + i), 10 + i) for i in range(3)]
+    assert results[-1]["health"] == "alarm"
+    late = [ingest(client, key, healthy(40 + i), i) for i in range(3)]  # recorded earlier
+    assert [r["health"] for r in late] == ["alarm", "alarm", "alarm"]
+    box = client.get(f"/api/v1/axleboxes/{BOX}", headers=headers(keys["read"])).json()
+    assert box["health"]["last_window_at"] == "2026-12-01T08:12:00Z"
+    newer = [ingest(client, key, healthy(50 + i), 20 + i) for i in range(3)]
+    assert [r["health"] for r in newer] == ["alarm", "alarm", "ok"]

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 from datetime import UTC, datetime
 
+from dashboard.client import BackendError
+from dashboard.components import guarded
 from dashboard.links import axlebox_href, axlebox_id_of_path, build_query, fleet_href, parse_query
 from dashboard.pages import alarms, axlebox, fleet
 
@@ -83,3 +85,21 @@ def test_bearing_geometry_is_shown_with_units() -> None:
     assert axlebox.geometry_row("element_diameter_m", 0.024) == ("element diameter", "24.0 mm")
     assert axlebox.geometry_row("contact_angle_deg", 10.0) == ("contact angle", "10.0°")
     assert axlebox.geometry_row("n_elements", 21) == ("number of elements", "21")
+
+
+def test_a_failing_panel_shows_a_message_instead_of_a_traceback() -> None:
+    @guarded
+    def unreachable() -> None:
+        raise BackendError("unreachable", "The backend at http://x is unreachable.")
+
+    @guarded
+    def broken() -> None:
+        raise KeyError("n_rollers")
+
+    shown = unreachable()
+    assert shown.to_plotly_json()["props"]["data-error"] == "unreachable"
+    assert "Backend unreachable" in str(shown) and "http://x" in str(shown)
+    shown = broken()
+    assert shown.to_plotly_json()["props"]["data-error"] == "server"
+    assert "Internal error of the dashboard: KeyError" in str(shown)
+    assert "n_rollers" not in str(shown)

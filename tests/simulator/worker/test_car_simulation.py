@@ -45,9 +45,11 @@ def test_defects_land_on_the_simulator_axlebox_of_their_car() -> None:
     assert car_defects(FLEET.trains[1], 1) == {}
 
 
-def test_every_car_of_every_train_has_its_own_seed() -> None:
-    seeds = {car_seed(t, c) for t in FLEET.trains for c in range(1, t.cars + 1)}
-    assert len(seeds) == 3
+def test_every_car_of_every_train_and_every_rebuild_has_its_own_seed() -> None:
+    seeds = {
+        car_seed(t, c, b) for t in FLEET.trains for c in range(1, t.cars + 1) for b in range(50)
+    }
+    assert len(seeds) == 3 * 50
 
 
 def test_scenario_carries_track_sensor_wheels_speed_and_defect_widths() -> None:

@@ -1,0 +1,47 @@
+"""The no-fault statistics against independent references (scipy.stats, exact sums)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from backend.detection import DetectionError, diagnose, get_bearing, shaft_rate_hz
+from backend.detection.indicators import log_chi2_sf_even
+
+
+def exact_log_chi2_sf_even(x: float, j: int) -> float:
+    """ln(exp(-x/2) sum_{i<j} (x/2)^i / i!) with Python's arbitrary-range integers and logs."""
+    h = x / 2
+    logs = [i * math.log(h) - math.lgamma(i + 1) for i in range(j)] if h > 0 else [0.0]
+    top = max(logs)
+    return top + math.log(sum(math.exp(v - top) for v in logs)) - h
+
+
+def test_chi_square_tail_matches_scipy_where_scipy_does_not_underflow() -> None:
+    """To 1e-10 relative or 1e-15 absolute in ln p (p near 1: scores of 1e-12)."""
+    x = np.array([0.0, 0.5, 3.0, 12.0, 40.0, 150.0, 600.0])
+    for j in (1, 2, 3, 6, 9):
+        expected = stats.chi2.logsf(x, 2 * j)
+        got = log_chi2_sf_even(x, np.full(x.shape, j))
+        assert np.allclose(got, expected, rtol=1e-10, atol=1e-15)
+
+
+def test_chi_square_tail_stays_exact_beyond_double_underflow() -> None:
+    """Strong faults have p-values far below 1e-300: the tail continues in logs, with no jump
+    where the computation switches from the incomplete gamma function to the series."""
+    j = np.array([1, 3, 6, 6, 6, 9])
+    x = np.array([1380.0, 1400.0, 1390.0, 1410.0, 5000.0, 20000.0])
+    got = log_chi2_sf_even(x, j)
+    expected = [exact_log_chi2_sf_even(float(v), int(k)) for v, k in zip(x, j, strict=True)]
+    assert np.all(np.isfinite(got))
+    assert np.allclose(got, expected, rtol=1e-12)
+
+
+def test_window_whose_sum_overflows_is_refused() -> None:
+    bearing = get_bearing("axlebox-trb-130x240")
+    x = np.full(25_600, 1e308)
+    with pytest.raises(DetectionError, match="too large"):
+        diagnose(x, 25_600.0, shaft_rate_hz(300.0, 0.46), bearing)
