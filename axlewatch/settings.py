@@ -58,8 +58,23 @@ class Settings(BaseSettings):
     max_sample_rate_hz: float = Field(default=200_000.0, gt=0)
     raw_retention_days: int = Field(default=30, ge=0, description="0 keeps raw samples forever.")
 
-    processing: Literal["inline", "queue"] = "inline"
+    processing: Literal["inline", "queue"] = Field(
+        default="inline",
+        description="inline: diagnose in the request; queue: store, then Redis Stream workers.",
+    )
     redis_url: str = "redis://127.0.0.1:6379/0"
+    queue_stream: str = Field(
+        default="axlewatch:windows", min_length=1, description="Redis Stream of queued windows."
+    )
+    queue_group: str = Field(
+        default="axlewatch-process", min_length=1, description="Consumer group of the workers."
+    )
+    queue_claim_idle_s: float = Field(
+        default=30.0, gt=0, description="Pending longer than this: a worker is dead; reclaim."
+    )
+    queue_requeue_margin_s: float = Field(
+        default=60.0, gt=0, description="Stored windows missing from the stream this long: re-add."
+    )
     db_pool_size: int = Field(default=10, ge=1, le=200)
     sqlite_busy_timeout_s: float = Field(default=30.0, gt=0, description="SQLite lock wait.")
 

@@ -52,15 +52,16 @@ def forces_n(assembled: AssembledModel, sc, x, v, x_ref, speed, irr, irr_x0, irr
 
 
 def weight_carrying_dofs(assembled: AssembledModel) -> np.ndarray:
-    """Every state index except vehicle x, y, yaw and spin (neutral at standstill)."""
+    """Every state index except vehicle x, y, yaw, spin and the drive's rotations (neutral at
+    standstill: the mesh sits in its backlash)."""
     table = assembled.index.dof_table
     excluded = set()
     for i, body in enumerate(assembled.index.bodies):
         for col in (X, Y, YAW):
             if table[i, col] >= 0:
                 excluded.add(int(table[i, col]))
-        if body.kind == "wheelset":
-            excluded.add(int(table[i, SPIN]))
+        if body.kind in ("wheelset", "motor", "pinion"):
+            excluded.add(int(table[i, SPIN]))  # spin, rotor and pinion rotation
     return np.array([i for i in range(assembled.n_state) if i not in excluded], dtype=np.int64)
 
 
@@ -105,6 +106,13 @@ def initial_guess(
         x[table[i, Z]] = 0.5 * (z_front + z_rear)
         x[table[i, PITCH]] = -(z_front - z_rear) / (2 * half_base)
         frame_z.append(x[table[i, Z]])
+    for w in range(4):
+        x[table[m.pinion_body[w], Z]] = wheelset_z[w]
+        x[table[m.motor_body[w], Z]] = frame_z[w // 2]
+        gearbox = next(
+            i for i, b in enumerate(assembled.index.bodies) if b.name == f"gearbox{w + 1}"
+        )
+        x[table[gearbox, Z]] = wheelset_z[w]
     half_spacing = assembled.vehicle.half_bogie_spacing_m
     x[table[0, Z]] = 0.5 * (frame_z[0] + frame_z[1])
     x[table[0, PITCH]] = -(frame_z[0] - frame_z[1]) / (2 * half_spacing)

@@ -1,12 +1,12 @@
 """The compiled force evaluation: state → accelerations of every DOF (diagonal mass).
 
 Force elements, in order: gravity and the d'Alembert force −m·a_ref of the moving reference
-frame; suspensions; the 8 axlebox tapered roller bearings; the traction torque on each
-wheelset, T = (M/4·r0 + I_spin/r0)·(a_ref − 2ω·ẋ_car − ω²·x_car) (a placeholder for the
-motor and gear train of part 2, which replaces it — add further force elements after it);
-rail and slab modal forces; rail pads and CA mortar; wheel–rail contact (Hertz normal
-force, Kalker/Shen–Hedrick–Elkins creep forces, conical tread with flange). All loops run
-over preallocated arrays; nothing allocates.
+frame; suspensions (with the transmission's mounts, bearings and hanger, and the axlebox
+housing modes); the 8 axlebox tapered roller bearings; the running resistance and the 4
+traction–gear transmissions (motor torque, coupling, helical mesh); rail and slab modal
+forces; rail pads and CA mortar; wheel–rail contact (Hertz normal force,
+Kalker/Shen–Hedrick–Elkins creep forces, conical tread with flange). All loops run over
+preallocated arrays; nothing allocates.
 """
 
 from __future__ import annotations
@@ -22,13 +22,12 @@ from simulator.contact.creep import saturated_creep_forces_n
 from simulator.contact.hertz import hertz_normal_force_n
 from simulator.contact.wheel_profile import flange_force_n, rolling_radius_m
 from simulator.track.rail_modes import shapes_at
+from simulator.transmission.coupling import coupling_torque_n_m
+from simulator.transmission.gear_mesh import mesh_deflection_m, mesh_force_n, mesh_loads
+from simulator.transmission.motor_torque import controlled_torque_n_m, running_resistance_n
 from simulator.vehicle.suspension import add_suspension_forces
 
 N_WHEELS = 8
-# traction placeholder: feed-forward of a_ref plus a critically damped hold (ω = 1 rad/s)
-# of the carbody on the reference position, so the car neither lags nor drifts
-SPEED_HOLD_STIFFNESS_1_S2 = 1.0
-SPEED_HOLD_DAMPING_1_S = 2.0
 # raw channels recorded per step: axlebox z, y, x acceleration; wheel normal, lateral force
 N_CHANNELS = 40
 
@@ -48,6 +47,7 @@ Scratch = namedtuple(
         "vec",
         "rollers",
         "creep",
+        "mesh",
     ],
 )
 
@@ -69,6 +69,7 @@ def make_scratch(model) -> Scratch:
         vec=np.zeros((3, 3)),
         rollers=np.zeros((2, 21)),
         creep=np.zeros(2),
+        mesh=np.zeros((2, 3)),
     )
 
 
@@ -292,6 +293,72 @@ def _axlebox_forces(m, x, v, f, sc):
 
 
 @numba.njit(cache=True, fastmath=True)
+def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
+    """Running resistance on the carbody and, per wheelset, the traction motor (torque on the
+    rotor, reaction on the frame), the flexible coupling (rotor–pinion) and the helical mesh
+    (pinion–gearwheel on the axle, along the line of action n in the x–z plane).
+
+    The speed controller's set rate is i·v_ref/r0 and its integral i·x_ref/r0 − (θr − θr0);
+    the feed-forward is (R(v_ref)·r0/4 + J·a_ref)/i with J the car's inertia per motor.
+    """
+    ratio = m.gear_ratio
+    r0 = m.wheel_radius
+    car = m.dof[0]
+    f[car[0]] -= running_resistance_n(m.resistance, speed + v[car[0]])
+    feed_forward = (
+        running_resistance_n(m.resistance, speed) * r0 / (4.0 * ratio)
+        + m.drive_inertia_per_acc * acc_ref
+    )
+    set_rate = ratio * speed / r0
+    set_angle = ratio * x_ref / r0
+    gy = m.gear_y
+    out_p = sc.mesh[0]
+    out_g = sc.mesh[1]
+    for w in range(4):
+        ws = m.dof[m.ws_body[w]]
+        mo = m.dof[m.motor_body[w]]
+        pn = m.dof[m.pinion_body[w]]
+        rotor = mo[4]
+        pin = pn[4]
+        torque = controlled_torque_n_m(
+            m.motor_params,
+            feed_forward,
+            set_rate - v[rotor],
+            set_angle - (x[rotor] - m.rotor_reference[w]),
+        )
+        f[rotor] += torque
+        # the rotor turns about −y: the stator's reaction on the frame is +T about +y
+        f[m.dof[m.frame_of_ws[w], 4]] += torque
+        t_c = coupling_torque_n_m(m.coupling_params, x[rotor], x[pin], v[rotor], v[pin])
+        f[pin] += t_c
+        f[rotor] -= t_c
+        nx = m.mesh_direction[w, 0]
+        nz = m.mesh_direction[w, 1]
+        loa_g = nx * (x[ws[0]] - gy * x[ws[5]]) + nz * (x[ws[2]] + gy * x[ws[3]])
+        loa_g_rate = nx * (v[ws[0]] - gy * v[ws[5]]) + nz * (v[ws[2]] + gy * v[ws[3]])
+        loa_p = nx * x[pn[0]] + nz * x[pn[2]]
+        loa_p_rate = nx * v[pn[0]] + nz * v[pn[2]]
+        gp = m.gear_params
+        delta = mesh_deflection_m(gp, x[pin], x[ws[4]], loa_p, loa_g, x[pn[1]], x[ws[1]])
+        delta_rate = mesh_deflection_m(
+            gp, v[pin], v[ws[4]], loa_p_rate, loa_g_rate, v[pn[1]], v[ws[1]]
+        )
+        mesh_loads(gp, mesh_force_n(gp, x[ws[4]], delta, delta_rate), out_p, out_g)
+        f[pn[0]] += out_p[0] * nx
+        f[pn[1]] += out_p[1]
+        f[pn[2]] += out_p[0] * nz
+        f[pin] += out_p[2]
+        fx = out_g[0] * nx
+        fz = out_g[0] * nz
+        f[ws[0]] += fx
+        f[ws[1]] += out_g[1]
+        f[ws[2]] += fz
+        f[ws[3]] += gy * fz
+        f[ws[4]] += out_g[2]
+        f[ws[5]] -= gy * fx
+
+
+@numba.njit(cache=True, fastmath=True)
 def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces):
     """Wheel–rail contact of the 8 wheels; writes normal and lateral force per wheel."""
     n_m = m.n_modes
@@ -383,10 +450,7 @@ def accelerations(m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel
         m.dof, m.el_bodies, m.el_points, m.el_k, m.el_c, m.el_pre, m.el_kr, x, v, f, sc.points
     )
     _axlebox_forces(m, x, v, f, sc)
-    car = m.dof[0]
-    hold = acc_ref - SPEED_HOLD_DAMPING_1_S * v[car[0]] - SPEED_HOLD_STIFFNESS_1_S2 * x[car[0]]
-    for w in range(4):
-        f[m.dof[m.ws_body[w], 4]] += m.traction_per_acc * hold
+    _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref)
     _track_forces(m, x, v, f, sc)
     _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces)
     inv_mass = m.inv_mass

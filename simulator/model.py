@@ -25,6 +25,7 @@ from simulator.parameters import (
 )
 from simulator.track.rail_modes import RailModes, harmonics_for, mode_shapes, rail_modes
 from simulator.track.slab import SlabModes, slab_modes, slab_shapes_at
+from simulator.transmission import coupling, gear_mesh, motor_torque
 from simulator.vehicle.bodies import (
     PITCH,
     ROLL,
@@ -35,6 +36,7 @@ from simulator.vehicle.bodies import (
     Z,
     build_index_map,
     car_bodies,
+    towards_bogie_centre,
     wheelset_positions_m,
 )
 from simulator.vehicle.suspension import suspension_table
@@ -63,7 +65,19 @@ Model = namedtuple(
         "bearing_params",  # (8, n_params): packed tapered-roller parameters of each axlebox
         "defects",  # (8, n_max, n_cols)
         "n_defects",  # (8,) int64
-        "traction_per_acc",  # N·m per m/s² of reference acceleration, per wheelset
+        # transmission, per wheelset (every one motored)
+        "motor_body",  # (4,) body index of the traction motors (pitch column: rotor angle)
+        "pinion_body",  # (4,) body index of the pinions (pitch column: rotation)
+        "frame_of_ws",  # (4,) body index of the frame carrying each motor
+        "mesh_direction",  # (4, 2): x, z of the line of action (the pinion pushes the gear)
+        "gear_y",  # lateral position of the gearwheels on the axles, m
+        "gear_params",  # packed ``gear_mesh`` parameters
+        "coupling_params",  # packed ``coupling`` parameters
+        "motor_params",  # packed ``motor_torque`` parameters
+        "resistance",  # [a, b, c] of the car's running resistance
+        "gear_ratio",
+        "drive_inertia_per_acc",  # N·m at the rotor per m/s² of reference acceleration
+        "rotor_reference",  # (4,) rotor angle at t = 0 (the controller's integral is 0 there)
         "wheel_radius",
         "contact_half",
         "journal_half",
@@ -260,8 +274,7 @@ def assemble(
         bearing_params=np.ascontiguousarray(bearing_params, dtype=np.float64),
         defects=defect_table,
         n_defects=np.array([t.shape[0] for t in defects], dtype=np.int64),
-        traction_per_acc=vehicle.total_mass_kg / 4 * w.wheel_radius_m
-        + w.spin_inertia_kg_m2 / w.wheel_radius_m,
+        **_transmission_arrays(vehicle, bodies),
         wheel_radius=w.wheel_radius_m,
         contact_half=w.contact_half_distance_m,
         journal_half=w.journal_half_span_m,
@@ -313,6 +326,41 @@ def assemble(
         mortar_c=s.mortar_damping_n_s_m,
     )
     return AssembledModel(model, index, rails, slab, vehicle, track, contact)
+
+
+def _transmission_arrays(vehicle: VehicleParameters, bodies: list) -> dict:
+    """The transmission's fields of ``Model``."""
+    t = vehicle.transmission
+    w = vehicle.wheelset
+    names = [b.name for b in bodies]
+    ratio = t.gears.gear_ratio
+    alpha_t = t.gears.transverse_pressure_angle_rad
+    direction = np.zeros((4, 2))
+    for i in range(4):
+        # the pinion, at +toward·a from the axle, pushes the gear's tooth against the wheel's
+        # rolling direction there, and away from itself: n = −toward·(sin αt, cos αt)
+        toward = towards_bogie_centre(vehicle, i)
+        direction[i] = -toward * math.sin(alpha_t), -toward * math.cos(alpha_t)
+    rotating = w.spin_inertia_kg_m2 + ratio**2 * (
+        t.motor.rotor_inertia_kg_m2 + t.pinion.spin_inertia_kg_m2
+    )
+    return {
+        "motor_body": np.array([names.index(f"motor{i + 1}") for i in range(4)], dtype=np.int64),
+        "pinion_body": np.array([names.index(f"pinion{i + 1}") for i in range(4)], dtype=np.int64),
+        "frame_of_ws": np.array([names.index("frame1")] * 2 + [names.index("frame2")] * 2),
+        "mesh_direction": direction,
+        "gear_y": t.layout.gear_y_m,
+        "gear_params": gear_mesh.pack_params(t.gears),
+        "coupling_params": coupling.pack_params(t.coupling),
+        "motor_params": motor_torque.pack_params(t.control, t.resistance),
+        "resistance": motor_torque.pack_resistance(t.resistance),
+        "gear_ratio": ratio,
+        "drive_inertia_per_acc": (
+            vehicle.total_mass_kg / 4 * w.wheel_radius_m + rotating / w.wheel_radius_m
+        )
+        / ratio,
+        "rotor_reference": np.zeros(4),
+    }
 
 
 def index_slice(index: IndexMap, block: str) -> slice:

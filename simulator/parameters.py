@@ -13,6 +13,8 @@ import itertools
 from dataclasses import dataclass, field
 from typing import Literal
 
+from simulator.transmission.parameters import TransmissionParameters
+
 GRAVITY_M_S2 = 9.81
 
 
@@ -99,17 +101,19 @@ class VehicleParameters:
     axlebox: AxleboxParameters = field(default_factory=AxleboxParameters)
     primary: PrimarySuspension = field(default_factory=PrimarySuspension)
     secondary: SecondarySuspension = field(default_factory=SecondarySuspension)
+    transmission: TransmissionParameters = field(default_factory=TransmissionParameters)
     half_bogie_spacing_m: float = 8.75
     half_wheelbase_m: float = 1.25
 
     @property
     def total_mass_kg(self) -> float:
-        """Carbody + 2 frames + 4 wheelsets + 8 axleboxes."""
+        """Carbody + 2 frames + 4 wheelsets + 8 axleboxes + 4 transmissions."""
         return (
             self.carbody.mass_kg
             + 2 * self.frame.mass_kg
             + 4 * self.wheelset.mass_kg
             + 8 * self.axlebox.mass_kg
+            + 4 * self.transmission.mass_kg
         )
 
 

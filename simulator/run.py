@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 
 from simulator.bearing import tapered_roller
-from simulator.bearing.defects import Race, RacewayDefect, pack_defects
+from simulator.bearing.defects import Race, pack_defects
 from simulator.equilibrium import static_equilibrium
 from simulator.forces import N_CHANNELS, N_WHEELS, accelerations, make_scratch
 from simulator.integrator import integrate_window, record_raw, reference_motion
@@ -28,6 +28,8 @@ from simulator.parameters import SpeedProfile
 from simulator.scenario import Scenario
 from simulator.sensor import anti_alias_taps, group_delay_s, time_step_s
 from simulator.track.irregularity import make_irregularity
+from simulator.transmission import coupling, gear_mesh
+from simulator.transmission.motor_torque import running_resistance_n
 from simulator.vehicle.bodies import AXLEBOX_NAMES
 
 KMH = 1 / 3.6
@@ -105,6 +107,36 @@ def bearing_rows(scenario: Scenario) -> np.ndarray:
     return np.array(rows)
 
 
+def _start_the_drive(m, x: np.ndarray, v: np.ndarray, speed_m_s: float, acc_m_s2: float) -> None:
+    """Spin rotors and pinions with the wheels and wind each drive up to its starting torque:
+    the mesh closed on its backlash and deflected by the mean stiffness, the coupling twisted
+    by T/k_t (so the run starts without a drive-line transient). Sets ``rotor_reference``."""
+    ratio = m.gear_ratio
+    torque = (
+        running_resistance_n(m.resistance, speed_m_s) * m.wheel_radius / (4 * ratio)
+        + m.drive_inertia_per_acc * acc_m_s2
+    )
+    gp = m.gear_params
+    per_pinion_rad = gp[gear_mesh.PINION_BASE_RADIUS] * gp[gear_mesh.COS_BASE_HELIX]
+    normal_n = torque / per_pinion_rad
+    target = (
+        math.copysign(gp[gear_mesh.HALF_BACKLASH], normal_n)
+        + normal_n / gp[gear_mesh.MEAN_STIFFNESS]
+    )
+    for w in range(4):
+        ws = m.dof[m.ws_body[w]]
+        pn = m.dof[m.pinion_body[w]]
+        rotor = m.dof[m.motor_body[w], 4]
+        nx, nz = m.mesh_direction[w]
+        loa_g = nx * (x[ws[0]] - m.gear_y * x[ws[5]]) + nz * (x[ws[2]] + m.gear_y * x[ws[3]])
+        loa_p = nx * x[pn[0]] + nz * x[pn[2]]
+        offset = gear_mesh.mesh_deflection_m(gp, 0.0, x[ws[4]], loa_p, loa_g, x[pn[1]], x[ws[1]])
+        x[pn[4]] = (target - offset) / per_pinion_rad
+        x[rotor] = x[pn[4]] + torque / m.coupling_params[coupling.STIFFNESS]
+        m.rotor_reference[w] = x[rotor]
+        v[pn[4]] = v[rotor] = ratio * speed_m_s / m.wheel_radius
+
+
 class Simulation:
     """The vehicle–track model of ``scenario``, at static equilibrium at t = 0."""
 
@@ -138,9 +170,13 @@ class Simulation:
         m = self.assembled.model
         for w in range(4):
             self.v[m.dof[m.ws_body[w], 4]] = speed0 / m.wheel_radius
+        _start_the_drive(m, self.x, self.v, speed0, self._profile_acceleration(0.0))
         self.a = np.zeros_like(self.x)
         self.a_prev = np.zeros_like(self.x)
         self._evaluate_initial_acceleration()
+
+    def _profile_acceleration(self, t_s: float) -> float:
+        return self._reference(t_s)[2]
 
     @property
     def time_s(self) -> float:

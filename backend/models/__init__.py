@@ -4,6 +4,7 @@ from backend.models.assets import Axlebox, BearingInstallation, Bogie, Car, Flee
 from backend.models.base import Base, utc_now
 from backend.models.health import Alarm, AxleboxHealth
 from backend.models.keys import ApiKey
+from backend.models.queue import QueuedWindow
 from backend.models.windows import DiagnosisRecord, Window
 
 __all__ = [
@@ -17,6 +18,7 @@ __all__ = [
     "Car",
     "DiagnosisRecord",
     "Fleet",
+    "QueuedWindow",
     "Train",
     "Wheelset",
     "Window",

@@ -1,12 +1,12 @@
-"""Window ingestion in two steps that a queue can later run apart:
+"""Window ingestion in two steps that a queue can run apart:
 
 1. :func:`store_window` writes the window with its raw samples (validated before);
 2. :func:`record_diagnosis` writes diagnosis, features and spectra and updates health and
-   alarms. :func:`diagnose_stored_window` runs it for a stored window, idempotently per
-   window id (what a queue worker calls).
+   alarms.
 
 Inline mode (:func:`ingest_window`) diagnoses first, off the event loop and without holding a
 database lock, then runs both steps in one transaction, so a rejected window changes nothing.
+Queue mode (:mod:`backend.services.queued`) runs step 1 in the request and step 2 in a worker.
 Re-sending a window id returns the stored result and writes nothing.
 """
 
@@ -35,11 +35,12 @@ from backend.models import (
     Base,
     BearingInstallation,
     DiagnosisRecord,
+    QueuedWindow,
     Window,
     utc_now,
 )
 from backend.schemas.windows import WindowMeta
-from backend.services.codec import FLOAT32_LE, decode_float32, encode_float32
+from backend.services.codec import FLOAT32_LE, encode_float32
 from backend.services.health import HealthPolicy, open_alarm_ids, update_health
 
 STANDARD_GRAVITY_M_S2 = 9.80665
@@ -208,11 +209,19 @@ def record_diagnosis(
     session: Session, window: Window, diagnosis: Diagnosis, policy: HealthPolicy
 ) -> tuple[DiagnosisRecord, str, list[int]]:
     """Step 2: store diagnosis and spectra and update health (once per window: the primary
-    key refuses a second diagnosis; :func:`diagnose_stored_window` checks before).
+    key refuses a second diagnosis).
 
     Returns the record, the axlebox health state and the ids of its open alarms.
     """
-    record = DiagnosisRecord(
+    record = diagnosis_record(window, diagnosis)
+    insert_row(session, record)
+    state, open_ids = update_health(session, window, record, policy)
+    return record, state, open_ids
+
+
+def diagnosis_record(window: Window, diagnosis: Diagnosis) -> DiagnosisRecord:
+    """The row of a window's diagnosis with its down-sampled spectra (not added)."""
+    return DiagnosisRecord(
         window_id=window.id,
         status=diagnosis.status,
         fault=diagnosis.fault,
@@ -228,9 +237,6 @@ def record_diagnosis(
         envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz),
         envelope_amplitude=encode_float32(diagnosis.envelope_spectrum.amplitude),
     )
-    insert_row(session, record)
-    state, open_ids = update_health(session, window, record, policy)
-    return record, state, open_ids
 
 
 def ingest_result(
@@ -249,7 +255,59 @@ def ingest_result(
     }
 
 
-def _replay(session: Session, window: Window, data: WindowData) -> dict[str, Any]:
+@dataclass(frozen=True)
+class Slot:
+    """What the diagnosis of a new window needs from its axlebox."""
+
+    wheel_radius_m: float
+    bearing_id: int
+    fault_orders: dict[str, float]
+
+
+def find_slot(session: Session, data: WindowData) -> Slot | Window:
+    """The axlebox's current bearing, in one round trip; or, for a re-sent window id, the
+    stored window. 404 for an unknown axlebox."""
+    window_id = str(data.meta.window_id)
+    slot = session.execute(
+        select(
+            Axlebox.wheel_radius_m,
+            BearingInstallation.id,
+            BearingInstallation.fault_orders,
+            select(Window.id).where(Window.id == window_id).scalar_subquery(),
+        )
+        .join(BearingInstallation, BearingInstallation.axlebox_id == Axlebox.id)
+        .where(Axlebox.id == data.meta.axlebox_id, BearingInstallation.removed_at.is_(None))
+    ).first()
+    existing = session.get(Window, window_id) if slot is None or slot[3] else None
+    if existing is not None:
+        return existing
+    if slot is None:
+        raise not_found("axlebox", data.meta.axlebox_id)
+    return Slot(slot[0], slot[1], slot[2])
+
+
+def window_shaft_hz(meta: WindowMeta, slot: Slot) -> float:
+    """:func:`shaft_hz_of` with a speed the detection refuses as 422."""
+    try:
+        return shaft_hz_of(meta, slot.wheel_radius_m)
+    except DetectionError as exc:
+        raise invalid("speed_kmh", str(exc)) from exc
+
+
+def queued_result(window: Window, state: str, error: str | None) -> dict[str, Any]:
+    """The answer to a window stored in queue mode and not diagnosed yet (or refused)."""
+    return {
+        "window_id": window.id,
+        "axlebox_id": window.axlebox_id,
+        "recorded_at": window.recorded_at,
+        "status": "failed" if state == "failed" else "queued",
+        "error": error,
+    }
+
+
+def stored_result(session: Session, window: Window, data: WindowData) -> dict[str, Any]:
+    """What is known of a re-sent window: its diagnosis, else its place in the queue. 409 if
+    the id was used for other content."""
     if window.axlebox_id != data.meta.axlebox_id or window.samples_sha256 != data.sha256:
         raise ApiError(
             409,
@@ -257,8 +315,12 @@ def _replay(session: Session, window: Window, data: WindowData) -> dict[str, Any
             [{"field": "window_id", "message": "already used for another window"}],
         )
     record = session.get(DiagnosisRecord, window.id)
+    if record is None:
+        queued = session.get(QueuedWindow, window.id)
+        assert queued is not None, "a stored window is diagnosed or queued"
+        return queued_result(window, queued.state, queued.error)
     health = session.get(AxleboxHealth, window.axlebox_id)
-    assert record is not None and health is not None
+    assert health is not None
     open_ids = open_alarm_ids(session, window.axlebox_id)
     return ingest_result(window, record, health.state, open_ids)
 
@@ -267,75 +329,27 @@ def ingest_window(
     sessions: sessionmaker[Session], data: WindowData, policy: HealthPolicy
 ) -> tuple[dict[str, Any], bool]:
     """Inline ingestion (blocking: run it in a worker thread). Returns (result, created)."""
-    window_id = str(data.meta.window_id)
     with sessions() as session:
         without_transaction(session)
-        slot = session.execute(
-            select(
-                Axlebox.wheel_radius_m,
-                BearingInstallation.id,
-                BearingInstallation.fault_orders,
-                select(Window.id).where(Window.id == window_id).scalar_subquery(),
-            )
-            .join(BearingInstallation, BearingInstallation.axlebox_id == Axlebox.id)
-            .where(Axlebox.id == data.meta.axlebox_id, BearingInstallation.removed_at.is_(None))
-        ).first()
-        existing = session.get(Window, window_id) if slot is None or slot[3] else None
-        if existing is not None:
-            return _replay(session, existing, data), False
-        if slot is None:
-            raise not_found("axlebox", data.meta.axlebox_id)
-        wheel_radius_m, bearing_id, orders, _ = slot
-    try:
-        shaft_hz = shaft_hz_of(data.meta, wheel_radius_m)
-    except DetectionError as exc:
-        raise invalid("speed_kmh", str(exc)) from exc
+        slot = find_slot(session, data)
+        if isinstance(slot, Window):
+            return stored_result(session, slot, data), False
+    shaft_hz = window_shaft_hz(data.meta, slot)
     diagnosis = run_detection(
-        data.samples_m_s2.astype(float), data.meta.sample_rate_hz, shaft_hz, orders
+        data.samples_m_s2.astype(float), data.meta.sample_rate_hz, shaft_hz, slot.fault_orders
     )
     try:
         with transaction(sessions) as session:
-            window = store_window(session, data, bearing_id, shaft_hz)
+            window = store_window(session, data, slot.bearing_id, shaft_hz)
             return ingest_result(
                 window, *record_diagnosis(session, window, diagnosis, policy)
             ), True
     except IntegrityError:
         with sessions() as session:
-            existing = session.get(Window, window_id)
+            existing = session.get(Window, str(data.meta.window_id))
             if existing is None:
                 raise
-            return _replay(session, existing, data), False
-
-
-def diagnose_stored_window(
-    sessions: sessionmaker[Session], window_id: str, policy: HealthPolicy
-) -> DiagnosisRecord:
-    """Step 2 for a window stored by step 1 alone (queue mode); idempotent per window id."""
-    with sessions() as session:
-        window = session.get(Window, window_id)
-        if window is None:
-            raise not_found("window", window_id)
-        done = session.get(DiagnosisRecord, window_id)
-        if done is not None:
-            return done
-        if window.samples is None:
-            raise ApiError(410, f"raw samples of window {window_id} are no longer kept")
-        samples = decode_float32(window.samples).astype(float)
-        bearing = session.get(BearingInstallation, window.bearing_id)
-        assert bearing is not None
-        orders = bearing.fault_orders
-    diagnosis = run_detection(samples, window.sample_rate_hz, window.shaft_hz, orders)
-    try:
-        with transaction(sessions) as session:
-            window = session.get(Window, window_id)
-            assert window is not None
-            return record_diagnosis(session, window, diagnosis, policy)[0]
-    except IntegrityError:  # diagnosed concurrently by another worker
-        with sessions() as session:
-            done = session.get(DiagnosisRecord, window_id)
-            if done is None:
-                raise
-            return done
+            return stored_result(session, existing, data), False
 
 
 def purge_raw_samples(session: Session, retention_days: int, now: datetime | None = None) -> int:

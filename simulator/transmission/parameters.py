@@ -53,17 +53,49 @@ class Gearbox:
     bearings: ElasticMount = ElasticMount((8e8, 4e8, 8e8), (8e3, 8e3, 8e3))  # assumed (1–2)
 
 
+def _car_control() -> TractionMotorControl:
+    # assumed: Kp 10× the single-motor default, so that the four motors hold the 50 t car on
+    # its reference with damping ratio ≈ 0.8 (Ki·n·i²/r² against the car's mass)
+    return TractionMotorControl(proportional_n_m_s_rad=400.0)
+
+
+@dataclass(frozen=True)
+class TransmissionLayout:
+    """Where the transmission sits, m (all assumed). Along x the pinion, the gearbox's CG, its
+    hanger and the motor lie from the axle towards the bogie centre; the gear is at lateral
+    position ``gear_y_m`` on the axle."""
+
+    gear_y_m: float = -0.45
+    gearbox_cg_from_axle_m: float = 0.15
+    hanger_from_axle_m: float = 0.55
+    motor_from_axle_m: float = 0.80
+    motor_y_m: float = -0.10
+
+
 @dataclass(frozen=True)
 class TransmissionParameters:
-    """One motored wheelset's transmission."""
+    """One motored wheelset's transmission (every wheelset of the motor car is motored)."""
 
     motor: TractionMotor = field(default_factory=TractionMotor)
     pinion: Pinion = field(default_factory=Pinion)
     gearbox: Gearbox = field(default_factory=Gearbox)
     coupling: FlexibleCoupling = field(default_factory=FlexibleCoupling)
     gears: HelicalGearPair = field(default_factory=HelicalGearPair)
-    control: TractionMotorControl = field(default_factory=TractionMotorControl)
+    control: TractionMotorControl = field(default_factory=_car_control)
     resistance: RunningResistance = field(default_factory=RunningResistance)
+    layout: TransmissionLayout = field(default_factory=TransmissionLayout)
+
+    @property
+    def mass_kg(self) -> float:
+        """Stator + pinion + gearbox housing, kg (the gearwheel is part of the wheelset)."""
+        return self.motor.stator_mass_kg + self.pinion.mass_kg + self.gearbox.mass_kg
+
+    @property
+    def centre_distance_m(self) -> float:
+        """a = r_pinion + r_gear (pitch radii)."""
+        return self.gears.pitch_radius_m(self.gears.pinion_teeth) + self.gears.pitch_radius_m(
+            self.gears.gear_teeth
+        )
 
     def __post_init__(self) -> None:
         if abs(self.control.gear_ratio - self.gears.gear_ratio) > 1e-12:

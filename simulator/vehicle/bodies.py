@@ -3,8 +3,8 @@
 Every rigid body has up to six DOF in the fixed column order (x, y, z, roll φ, pitch β,
 yaw ψ); a wheelset's pitch column is its spin (rolling) angle. A body lacking a DOF has −1
 in that column. The state vector is the vehicle DOF in body order, then the track blocks;
-new bodies (traction motor, gearbox, pinion of part 2) are added to ``car_bodies`` and get
-indices without touching the force evaluation of the others.
+the traction motor's and the pinion's pitch column holds its rotation angle in the driving
+sense (opposite to the wheel's spin).
 """
 
 from __future__ import annotations
@@ -35,7 +35,8 @@ class Body:
 
 def car_bodies(vehicle: VehicleParameters) -> list[Body]:
     """Carbody, 2 bogie frames, 4 wheelsets, 8 axleboxes and their 8 housing modes (the
-    sensor sits on the housing; wheelsets numbered from the front)."""
+    sensor sits on the housing), and per wheelset a traction motor, gearbox and pinion
+    (wheelsets numbered from the front)."""
     c, f, w, a = vehicle.carbody, vehicle.frame, vehicle.wheelset, vehicle.axlebox
     all6 = (True,) * 6
     bodies = [
@@ -97,7 +98,44 @@ def car_bodies(vehicle: VehicleParameters) -> list[Body]:
                 (xw, side * w.journal_half_span_m, w.wheel_radius_m),
             )
         )
+    t = vehicle.transmission
+    lay = t.layout
+    for i, xw in enumerate(wheelset_positions_m(vehicle)):
+        toward = towards_bogie_centre(vehicle, i)
+        z0 = w.wheel_radius_m
+        bodies += [
+            Body(
+                f"motor{i + 1}",
+                "motor",
+                (True, True, True, False, True, False),  # stator x, y, z; rotor angle
+                t.motor.stator_mass_kg,
+                (0.0, t.motor.rotor_inertia_kg_m2, 0.0),
+                (xw + toward * lay.motor_from_axle_m, lay.motor_y_m, z0),
+            ),
+            Body(
+                f"gearbox{i + 1}",
+                "gearbox",
+                (True, True, True, False, True, False),
+                t.gearbox.mass_kg,
+                (0.0, t.gearbox.pitch_inertia_kg_m2, 0.0),
+                (xw + toward * lay.gearbox_cg_from_axle_m, lay.gear_y_m, z0),
+            ),
+            Body(
+                f"pinion{i + 1}",
+                "pinion",
+                (True, True, True, False, True, False),  # x, y, z; rotation (driving sense)
+                t.pinion.mass_kg,
+                (0.0, t.pinion.spin_inertia_kg_m2, 0.0),
+                (xw + toward * t.centre_distance_m, lay.gear_y_m, z0),
+            ),
+        ]
     return bodies
+
+
+def towards_bogie_centre(vehicle: VehicleParameters, wheelset: int) -> float:
+    """+1 if the bogie centre (where the motor and pinion of this wheelset sit) is ahead of
+    wheelset ``wheelset`` (0–3), else −1."""
+    return -1.0 if wheelset % 2 == 0 else 1.0
 
 
 def wheelset_positions_m(vehicle: VehicleParameters) -> tuple[float, float, float, float]:

@@ -85,9 +85,13 @@ def suspension_table(vehicle: VehicleParameters, bodies: list[Body]) -> Suspensi
                 (sec.anti_roll_stiffness_n_m_rad, 0.0, 0.0),
             )
         )
+    t = vehicle.transmission
+    hanger_n = hanger_load_n(vehicle)
+    # per axlebox: its share of the carbody, of its frame and of the two motors and gearbox
+    # hangers that the frame carries
     frame_share = {
-        1: bodies[names.index("frame1")].mass_kg,
-        2: bodies[names.index("frame2")].mass_kg,
+        i: bodies[names.index(f"frame{i}")].mass_kg + 2 * (t.motor.stator_mass_kg + hanger_n / g)
+        for i in (1, 2)
     }
     for k, body in enumerate(b for b in bodies if b.kind == "axlebox"):
         box_i = names.index(body.name)
@@ -128,6 +132,7 @@ def suspension_table(vehicle: VehicleParameters, bodies: list[Body]) -> Suspensi
                 no_rotation,
             )
         )
+    rows += _transmission_rows(vehicle, bodies, hanger_n)
     return SuspensionTable(
         bodies=np.array([[r[0], r[1]] for r in rows], dtype=np.int64),
         points=np.array([[*r[2], *r[3]] for r in rows]),
@@ -136,6 +141,82 @@ def suspension_table(vehicle: VehicleParameters, bodies: list[Body]) -> Suspensi
         preload=np.array([r[6] for r in rows]),
         rotational=np.array([r[7] for r in rows]),
     )
+
+
+def hanger_load_n(vehicle: VehicleParameters) -> float:
+    """Static force in the gearbox hanger, N: the moment about the axle of the gearbox's and
+    the pinion's weights over the hanger's lever, H = g·(m_g·e + m_p·a)/h."""
+    t = vehicle.transmission
+    moment = (
+        t.gearbox.mass_kg * t.layout.gearbox_cg_from_axle_m + t.pinion.mass_kg * t.centre_distance_m
+    )
+    return GRAVITY_M_S2 * moment / t.layout.hanger_from_axle_m
+
+
+def _transmission_rows(vehicle: VehicleParameters, bodies: list[Body], hanger_n: float) -> list:
+    """Motor mounts (frame–stator), pinion bearings (gearbox–pinion), gearbox bearings
+    (axle–gearbox) and the gearbox hanger (frame–gearbox), preloaded with the static loads.
+    The stator's and pinion's points are their CGs, so no moment reaches their rotation DOF."""
+    t = vehicle.transmission
+    g = GRAVITY_M_S2
+    names = [b.name for b in bodies]
+    none = (0.0, 0.0, 0.0)
+    rows: list[tuple] = []
+    for i in range(4):
+        wheelset = bodies[names.index(f"wheelset{i + 1}")]
+        frame_i = names.index("frame1" if i < 2 else "frame2")
+        frame = bodies[frame_i]
+        motor_i, gearbox_i, pinion_i = (
+            names.index(f"{kind}{i + 1}") for kind in ("motor", "gearbox", "pinion")
+        )
+        motor, gearbox, pinion = bodies[motor_i], bodies[gearbox_i], bodies[pinion_i]
+        toward = 1.0 if pinion.position_m[0] > wheelset.position_m[0] else -1.0
+        hanger_x = wheelset.position_m[0] + toward * t.layout.hanger_from_axle_m
+
+        def relative(point, body):
+            return tuple(p - q for p, q in zip(point, body.position_m, strict=True))
+
+        gear_point = (wheelset.position_m[0], t.layout.gear_y_m, wheelset.position_m[2])
+        hanger_point = (hanger_x, t.layout.gear_y_m, gearbox.position_m[2])
+        weight_on_axle = (t.gearbox.mass_kg + t.pinion.mass_kg) * g - hanger_n
+        for a, ra, b, rb, mount, preload in (
+            (
+                motor_i,
+                none,
+                frame_i,
+                relative(motor.position_m, frame),
+                t.motor.mounts,
+                t.motor.stator_mass_kg * g,
+            ),
+            (
+                pinion_i,
+                none,
+                gearbox_i,
+                relative(pinion.position_m, gearbox),
+                t.pinion.bearings,
+                t.pinion.mass_kg * g,
+            ),
+            (
+                gearbox_i,
+                relative(gear_point, gearbox),
+                bodies.index(wheelset),
+                (0.0, t.layout.gear_y_m, 0.0),
+                t.gearbox.bearings,
+                weight_on_axle,
+            ),
+            (
+                gearbox_i,
+                relative(hanger_point, gearbox),
+                frame_i,
+                relative(hanger_point, frame),
+                t.gearbox.hanger,
+                hanger_n,
+            ),
+        ):
+            rows.append(
+                (a, b, ra, rb, mount.stiffness_n_m, mount.damping_n_s_m, (0.0, 0.0, preload), none)
+            )
+    return rows
 
 
 @numba.njit(cache=True, fastmath=True)

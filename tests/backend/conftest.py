@@ -1,4 +1,8 @@
-"""Backend fixtures: a migrated database of each kind, the app, keys and a registered train."""
+"""Backend fixtures: a migrated database of each kind, the app, keys and a registered train.
+
+The web app and the database layer are imported inside the fixtures, so the detection tests
+in ``tests/backend/detection/`` collect and run even when the web app does not import.
+"""
 
 from __future__ import annotations
 
@@ -6,19 +10,17 @@ import uuid
 from collections.abc import Iterator
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
-from fastapi import FastAPI
-from fastapi.testclient import TestClient
 
 from axlewatch.settings import Settings, load_settings
-from backend.app import create_app
-from backend.db import transaction
-from backend.migrate import upgrade_database
-from backend.security import create_api_key
 from tests.backend.signals import BEARING, FS_HZ, SPEED_KMH, WHEEL_RADIUS_M
+
+if TYPE_CHECKING:
+    from fastapi import FastAPI
+    from fastapi.testclient import TestClient
 
 T0 = datetime(2026, 12, 1, 8, 0, tzinfo=UTC)
 
@@ -29,12 +31,16 @@ def make_settings(database_url: str, data_dir: Path, **overrides: Any) -> Settin
 
 @pytest.fixture
 def settings(database_url: str, clean_env: Path) -> Settings:
+    from backend.migrate import upgrade_database
+
     upgrade_database(database_url)
     return make_settings(database_url, clean_env)
 
 
 @pytest.fixture
 def app(settings: Settings) -> Iterator[FastAPI]:
+    from backend.app import create_app
+
     application = create_app(settings)
     yield application
     application.state.engine.dispose()
@@ -43,6 +49,9 @@ def app(settings: Settings) -> Iterator[FastAPI]:
 @pytest.fixture
 def keys(app: FastAPI) -> dict[str, str]:
     """One key per role: ``{"ingest": ..., "read": ..., "admin": ...}``."""
+    from backend.db import transaction
+    from backend.security import create_api_key
+
     out = {}
     with transaction(app.state.sessions) as session:
         for role in ("ingest", "read", "admin"):
@@ -52,6 +61,8 @@ def keys(app: FastAPI) -> dict[str, str]:
 
 @pytest.fixture
 def client(app: FastAPI) -> Iterator[TestClient]:
+    from fastapi.testclient import TestClient
+
     with TestClient(app) as test_client:
         yield test_client
 

@@ -7,6 +7,8 @@ import math
 import numpy as np
 import pytest
 
+from simulator.bearing import tapered_roller
+from simulator.bearing.geometry import TaperedRollerBearing
 from simulator.forces import _track_forces, make_scratch
 from simulator.model import assemble
 from simulator.parameters import (
@@ -17,7 +19,6 @@ from simulator.parameters import (
 )
 from simulator.track.rail_modes import harmonics_for, mode_shapes, rail_modes, shapes_at
 from simulator.track.slab import slab_modes, slab_shapes_at
-from simulator.vehicle import axlebox_connection
 
 
 def test_ring_modes_are_periodic_and_reach_2_khz() -> None:
@@ -155,7 +156,7 @@ def test_compiled_track_forces_equal_the_dense_model(track: TrackParameters) -> 
         VehicleParameters(),
         track,
         ContactParameters(),
-        np.tile(axlebox_connection.pack_params(VehicleParameters().connection), (8, 1)),
+        np.tile(tapered_roller.pack_params(TaperedRollerBearing()), (8, 1)),
         [np.zeros((0, 5))] * 8,
     )
     rng = np.random.default_rng(5)
