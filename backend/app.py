@@ -14,13 +14,23 @@ from axlewatch import __version__
 from axlewatch.logs import setup_logging
 from axlewatch.settings import Settings, load_settings
 from backend.api.middleware import AccessLog, BodySizeLimit
-from backend.api.routes import alarms, axleboxes, fleets, probes, summary, trains, windows
+from backend.api.routes import (
+    alarms,
+    axleboxes,
+    fleets,
+    probes,
+    queue,
+    summary,
+    trains,
+    windows,
+)
 from backend.db import make_engine, make_session_factory, transaction
 from backend.errors import install_error_handlers
 from backend.security import KeyCache
 from backend.services.health import HealthPolicy
 from backend.services.hysteresis import HysteresisPolicy
 from backend.services.ingestion import purge_raw_samples
+from backend.services.stream import WindowStream
 
 log = logging.getLogger("axlewatch.backend")
 RETENTION_PERIOD_S = 3600.0
@@ -40,6 +50,13 @@ def health_policy_of(settings: Settings) -> HealthPolicy:
         ),
         baseline_windows=settings.baseline_windows,
     )
+
+
+def stream_of(settings: Settings) -> WindowStream | None:
+    """The Redis Stream of queued windows in queue mode; None in inline mode."""
+    if settings.processing != "queue":
+        return None
+    return WindowStream.connect(settings.redis_url, settings.queue_stream, settings.queue_group)
 
 
 def create_app(settings: Settings) -> FastAPI:
@@ -74,6 +91,8 @@ def create_app(settings: Settings) -> FastAPI:
             with contextlib.suppress(asyncio.CancelledError):
                 await task
             engine.dispose()
+            if app.state.stream is not None:
+                app.state.stream.client.close()
 
     app = FastAPI(
         title="axlewatch",
@@ -86,8 +105,9 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.sessions = factory
     app.state.health_policy = health_policy_of(settings)
     app.state.key_cache = KeyCache(settings.api_key_cache_s)
+    app.state.stream = stream_of(settings)
     install_error_handlers(app)
-    for module in (probes, fleets, trains, axleboxes, windows, alarms, summary):
+    for module in (probes, fleets, trains, axleboxes, windows, alarms, summary, queue):
         app.include_router(module.router)
     app.include_router(axleboxes.reads)
     app.add_middleware(BodySizeLimit, max_bytes=settings.max_body_bytes)

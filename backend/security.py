@@ -50,6 +50,47 @@ def create_api_key(session: Session, role: str, name: str = "") -> tuple[ApiKey,
     return row, key
 
 
+MIN_SECRET_LENGTH = 24
+
+
+class KeyConflict(ValueError):
+    """``ensure_api_key`` found the name with another secret or role, or revoked."""
+
+
+def ensure_api_key(session: Session, role: str, name: str, secret: str) -> bool:
+    """Make sure an active key ``name`` with exactly this ``secret`` and ``role`` exists
+    (stored hashed, like the others); True if it was created now, False if it was there.
+
+    Raises ``ValueError`` for a secret shorter than 24 characters or an unknown role, and
+    :class:`KeyConflict` when the name exists with another secret or role, or is revoked.
+    """
+    if role not in ROLES:
+        raise ValueError(f"role must be one of {', '.join(ROLES)}, got {role!r}")
+    if len(secret) < MIN_SECRET_LENGTH:
+        raise ValueError(f"the secret must have at least {MIN_SECRET_LENGTH} characters")
+    if not name:
+        raise ValueError("a key to ensure needs a name")
+    rows = list(session.scalars(select(ApiKey).where(ApiKey.name == name)))
+    if not rows:
+        row = ApiKey(
+            id=secrets.token_hex(6),
+            name=name,
+            role=role,
+            sha256=key_sha256(secret),
+            created_at=utc_now(),
+        )
+        session.add(row)
+        session.flush()
+        return True
+    digest = key_sha256(secret)
+    for row in rows:
+        if hmac.compare_digest(row.sha256, digest) and row.role == role:
+            if row.revoked_at is not None:
+                raise KeyConflict(f"key {name!r} was revoked (id {row.id})")
+            return False
+    raise KeyConflict(f"a key named {name!r} exists with another secret or role")
+
+
 def create_key(database_url: str, role: str, name: str = "") -> str:
     """Migrate the database at ``database_url`` if needed, store a new key, return it."""
     engine = make_engine(database_url, pool_size=1)
@@ -76,14 +117,16 @@ def revoke_api_key(session: Session, key_id: str) -> bool:
 
 
 def authenticate(session: Session, presented: str) -> ApiKey | None:
-    """The active key matching ``presented``, or None."""
+    """The active key matching ``presented``, or None: generated keys by their id, keys with
+    a chosen secret (:func:`ensure_api_key`) by their hash."""
+    digest = key_sha256(presented)
     parts = presented.split("_")
-    if len(parts) < 3 or not presented.startswith(KEY_PREFIX):
-        return None
-    row = session.get(ApiKey, parts[1])
+    row = None
+    if len(parts) >= 3 and presented.startswith(KEY_PREFIX):
+        row = session.get(ApiKey, parts[1])
+    if row is None or not hmac.compare_digest(row.sha256, digest):
+        row = session.scalar(select(ApiKey).where(ApiKey.sha256 == digest))
     if row is None or row.revoked_at is not None:
-        return None
-    if not hmac.compare_digest(row.sha256, key_sha256(presented)):
         return None
     return row
 

@@ -4,7 +4,10 @@ Targets (issue #3): fixed band <= 8x one rfft of the same length, automatic band
 Both are measured in the same run, single-threaded, in CPU time, best of several rounds, on the
 synthetic outer-race window of the test suite. Also measured: the FFTs alone that the
 fixed-band path needs (plain and tapered rfft, the envelope's inverse FFT and rfft, the
-band-passed signal's irfft), the floor of that path.
+band-passed signal's irfft), the floor of that path; and what the squared envelope spectra
+cost at the reduced rate the library uses (the band shifted to baseband, M = W + A + 1 points)
+against the same computation at the full rate N, for the fixed band and for the 11 bands the
+automatic path scores.
 Run: ``.venv/bin/python bench/bench_detection.py``.
 """
 
@@ -15,6 +18,8 @@ import os
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
+import functools
+import math
 import sys
 import time
 import timeit
@@ -27,6 +32,8 @@ import scipy.fft as sfft
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from backend.detection import DetectionConfig, diagnose, get_bearing, shaft_rate_hz
+from backend.detection import diagnosis as diagnosis_module
+from backend.detection.envelope import squared_envelope_spectra
 from tests.backend.detection.signals import defect_signal
 
 FS = 25_600.0
@@ -73,6 +80,40 @@ def recorded_ffts(run: Callable[[], object]) -> list[FFTCall]:
     return calls
 
 
+def full_rate_ses(spectrum: np.ndarray, bands: list[tuple[int, int]], top: int) -> list:
+    """The squared envelope spectra of ``squared_envelope_spectra`` computed at the full rate,
+    in the same precision: the analytic band signal of N points, |z|^2, its N-point rfft."""
+    n = 2 * (spectrum.size - 1)
+    out = []
+    for k1, k2 in bands:
+        analytic = np.zeros(n, dtype=np.complex64)
+        analytic[k1:k2] = spectrum[k1:k2]
+        z = sfft.ifft(analytic, overwrite_x=True)
+        squared = z.real * z.real + z.imag * z.imag
+        squared -= squared.mean()
+        ses = sfft.rfft(squared, overwrite_x=True)[: top + 1]
+        out.append(ses.real * ses.real + ses.imag * ses.imag)
+    return out
+
+
+def recorded_envelope_call(run: Callable[[], object]) -> tuple:
+    """The arguments (spectrum, bands, duration, top Hz) ``run`` passes to
+    ``squared_envelope_spectra`` (``diagnose`` calls it once)."""
+    calls: list[tuple] = []
+
+    def recording(*args: object) -> object:
+        calls.append(args)
+        return squared_envelope_spectra(*args)  # type: ignore[arg-type]
+
+    diagnosis_module.squared_envelope_spectra = recording  # type: ignore[assignment]
+    try:
+        run()
+    finally:
+        diagnosis_module.squared_envelope_spectra = squared_envelope_spectra
+    (args,) = calls
+    return args
+
+
 def main() -> None:
     bearing = get_bearing("axlebox-trb-130x240")
     shaft = shaft_rate_hz(300.0, 0.46)
@@ -82,6 +123,18 @@ def main() -> None:
     for config in (fixed, auto):
         diagnose(x, FS, shaft, bearing, config)
     calls = recorded_ffts(lambda: diagnose(x, FS, shaft, bearing, fixed))
+
+    envelope_calls = {
+        name: recorded_envelope_call(functools.partial(diagnose, x, FS, shaft, bearing, config))
+        for name, config in (("fixed", fixed), ("auto", auto))
+    }
+
+    def reduced_rate(name: str) -> Callable[[], object]:
+        return lambda: squared_envelope_spectra(*envelope_calls[name])
+
+    def full_rate(name: str) -> Callable[[], object]:
+        spectrum, bands, duration, top_hz = envelope_calls[name]
+        return lambda: full_rate_ses(spectrum, bands, math.ceil(top_hz * duration))
 
     def fixed_band_ffts() -> None:
         for func, data, args, kwargs in calls:
@@ -93,8 +146,21 @@ def main() -> None:
             "floor": fixed_band_ffts,
             "fixed": lambda: diagnose(x, FS, shaft, bearing, fixed),
             "auto": lambda: diagnose(x, FS, shaft, bearing, auto),
+            "ses_fixed": reduced_rate("fixed"),
+            "ses_fixed_full": full_rate("fixed"),
+            "ses_auto": reduced_rate("auto"),
+            "ses_auto_full": full_rate("auto"),
         },
-        {"fft": 200, "floor": 40, "fixed": 20, "auto": 10},
+        {
+            "fft": 200,
+            "floor": 40,
+            "fixed": 20,
+            "auto": 10,
+            "ses_fixed": 40,
+            "ses_fixed_full": 20,
+            "ses_auto": 10,
+            "ses_auto_full": 4,
+        },
     )
     t_fft, t_fixed, t_auto = times["fft"], times["fixed"], times["auto"]
     print(f"window: {x.size} samples (1 s at {FS:g} Hz), numpy {np.__version__}")
@@ -103,6 +169,10 @@ def main() -> None:
     t_floor = times["floor"]
     print(f"its FFTs alone:       {t_floor * 1e3:6.2f} ms = {t_floor / t_fft:5.1f} x")
     print(f"diagnose, automatic:  {t_auto * 1e3:6.2f} ms = {t_auto / t_fft:5.1f} x (target 40)")
+    for name, (_, bands, _, _) in envelope_calls.items():
+        reduced, full = times[f"ses_{name}"] / t_fft, times[f"ses_{name}_full"] / t_fft
+        label = f"SES of the {name} path's {len(bands)} band(s):"
+        print(f"{label:34} reduced rate {reduced:5.2f} x, full rate {full:5.2f} x")
 
 
 if __name__ == "__main__":

@@ -24,10 +24,15 @@ from simulator.contact.wheel_profile import flange_force_n, rolling_radius_m
 from simulator.track.rail_modes import shapes_at
 from simulator.transmission.coupling import coupling_torque_n_m
 from simulator.transmission.gear_mesh import mesh_deflection_m, mesh_force_n, mesh_loads
-from simulator.transmission.motor_torque import controlled_torque_n_m, running_resistance_n
+from simulator.transmission.motor_torque import (
+    demanded_torque_n_m,
+    motor_limit_n_m,
+    running_resistance_n,
+)
 from simulator.vehicle.suspension import add_suspension_forces
 
 N_WHEELS = 8
+BRAKE_HOLD_RATE_RAD_S = 0.2  # friction brake regularisation: full torque above this spin rate
 # raw channels recorded per step: axlebox z, y, x acceleration; wheel normal, lateral force
 N_CHANNELS = 40
 
@@ -295,11 +300,13 @@ def _axlebox_forces(m, x, v, f, sc):
 @numba.njit(cache=True, fastmath=True)
 def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
     """Running resistance on the carbody and, per wheelset, the traction motor (torque on the
-    rotor, reaction on the frame), the flexible coupling (rotor–pinion) and the helical mesh
+    rotor, reaction on the frame; a braking demand beyond its limit is applied by the axle's
+    friction brake), the flexible coupling (rotor–pinion) and the helical mesh
     (pinion–gearwheel on the axle, along the line of action n in the x–z plane).
 
-    The speed controller's set rate is i·v_ref/r0 and its integral i·x_ref/r0 − (θr − θr0);
-    the feed-forward is (R(v_ref)·r0/4 + J·a_ref)/i with J the car's inertia per motor.
+    The speed controller acts on the train's speed error in rotor terms, i·(v_ref − v)/r0,
+    with its integral i·(x_ref − x)/r0 (the car's lag behind the reference); the
+    feed-forward is (R(v_ref)·r0/4 + J·a_ref)/i with J the car's inertia per motor.
     """
     ratio = m.gear_ratio
     r0 = m.wheel_radius
@@ -309,8 +316,10 @@ def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
         running_resistance_n(m.resistance, speed) * r0 / (4.0 * ratio)
         + m.drive_inertia_per_acc * acc_ref
     )
-    set_rate = ratio * speed / r0
-    set_angle = ratio * x_ref / r0
+    # the controller measures the train's speed (radar), not the wheels' (which creep): its
+    # error in rotor terms is i·(v_ref − v)/r0, its integral i·(x_ref − x)/r0
+    rate_error = -ratio * v[car[0]] / r0
+    angle_error = -ratio * x[car[0]] / r0
     gy = m.gear_y
     out_p = sc.mesh[0]
     out_g = sc.mesh[1]
@@ -320,13 +329,13 @@ def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
         pn = m.dof[m.pinion_body[w]]
         rotor = mo[4]
         pin = pn[4]
-        torque = controlled_torque_n_m(
-            m.motor_params,
-            feed_forward,
-            set_rate - v[rotor],
-            set_angle - (x[rotor] - m.rotor_reference[w]),
-        )
+        demand = demanded_torque_n_m(m.motor_params, feed_forward, rate_error, angle_error)
+        torque = motor_limit_n_m(m.motor_params, demand)
         f[rotor] += torque
+        # blended braking: what the motor cannot brake, the axle's friction brake does; its
+        # torque opposes the spin and fades out below BRAKE_HOLD_RATE (it cannot reverse it)
+        spin_share = min(max(v[ws[4]], 0.0) / BRAKE_HOLD_RATE_RAD_S, 1.0)
+        f[ws[4]] += ratio * min(demand - torque, 0.0) * spin_share
         # the rotor turns about −y: the stator's reaction on the frame is +T about +y
         f[m.dof[m.frame_of_ws[w], 4]] += torque
         t_c = coupling_torque_n_m(m.coupling_params, x[rotor], x[pin], v[rotor], v[pin])

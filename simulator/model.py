@@ -15,6 +15,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from simulator.bearing.defects import MAX_DEFECTS_PER_AXLEBOX
 from simulator.contact.creep import kalker_coefficients
 from simulator.contact.hertz import ellipse_coefficients, hertz_constant_m_per_n23
 from simulator.parameters import (
@@ -77,7 +78,6 @@ Model = namedtuple(
         "resistance",  # [a, b, c] of the car's running resistance
         "gear_ratio",
         "drive_inertia_per_acc",  # N·m at the rotor per m/s² of reference acceleration
-        "rotor_reference",  # (4,) rotor angle at t = 0 (the controller's integral is 0 there)
         "wheel_radius",
         "contact_half",
         "journal_half",
@@ -241,7 +241,7 @@ def assemble(
         [i for i, b in enumerate(bodies) if b.kind == "housing"], dtype=np.int64
     )
     n_cols = max(t.shape[1] for t in defects) if defects else 1
-    n_max = max(1, max(t.shape[0] for t in defects))
+    n_max = max(MAX_DEFECTS_PER_AXLEBOX, max(t.shape[0] for t in defects))
     defect_table = np.zeros((8, n_max, n_cols))
     for k, t in enumerate(defects):
         defect_table[k, : t.shape[0], : t.shape[1]] = t
@@ -359,7 +359,6 @@ def _transmission_arrays(vehicle: VehicleParameters, bodies: list) -> dict:
             vehicle.total_mass_kg / 4 * w.wheel_radius_m + rotating / w.wheel_radius_m
         )
         / ratio,
-        "rotor_reference": np.zeros(4),
     }
 
 

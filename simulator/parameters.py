@@ -235,7 +235,17 @@ class SpeedProfile:
 
 @dataclass(frozen=True)
 class SensorParameters:
+    """The accelerometer on each axlebox: sample rate, bandwidth (the anti-alias passband,
+    ``passband_fraction``·rate: 10.24 kHz at the defaults) and a white noise floor."""
+
     sample_rate_hz: float = 25_600.0
     steps_per_sample: int = 4  # Δt = 1/(rate·steps), 9.77 µs at the defaults
-    passband_fraction: float = 0.40  # anti-alias passband edge as a fraction of the rate
+    passband_fraction: float = 0.40  # bandwidth as a fraction of the rate
     stopband_attenuation_db: float = 80.0
+    noise_rms_m_s2: float = 0.01  # assumed: IEPE accelerometer broadband noise (≈ 1 mg)
+
+    def __post_init__(self) -> None:
+        if not self.sample_rate_hz > 0:
+            raise ValueError(f"sample_rate_hz must be positive, got {self.sample_rate_hz}")
+        if self.noise_rms_m_s2 < 0:
+            raise ValueError(f"noise_rms_m_s2 must be >= 0, got {self.noise_rms_m_s2}")

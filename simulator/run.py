@@ -10,16 +10,17 @@ sets the static equilibrium. Each window is one call of the compiled Zhai loop.
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from simulator.bearing import tapered_roller
-from simulator.bearing.defects import Race, pack_defects
+from simulator.bearing.defects import MAX_DEFECTS_PER_AXLEBOX, Race, RacewayDefect, pack_defects
 from simulator.equilibrium import static_equilibrium
 from simulator.forces import N_CHANNELS, N_WHEELS, accelerations, make_scratch
 from simulator.integrator import integrate_window, record_raw, reference_motion
@@ -34,6 +35,7 @@ from simulator.vehicle.bodies import AXLEBOX_NAMES
 
 KMH = 1 / 3.6
 IRREGULARITY_STEP_M = 0.02
+NOISE_STREAM = 7  # the sensor noise's seed is (scenario seed, this)
 IRREGULARITY_MARGIN_M = 15.0  # beyond the outer wheelsets (±10 m) and their motion
 
 
@@ -110,7 +112,7 @@ def bearing_rows(scenario: Scenario) -> np.ndarray:
 def _start_the_drive(m, x: np.ndarray, v: np.ndarray, speed_m_s: float, acc_m_s2: float) -> None:
     """Spin rotors and pinions with the wheels and wind each drive up to its starting torque:
     the mesh closed on its backlash and deflected by the mean stiffness, the coupling twisted
-    by T/k_t (so the run starts without a drive-line transient). Sets ``rotor_reference``."""
+    by T/k_t (so the run starts without a drive-line transient)."""
     ratio = m.gear_ratio
     torque = (
         running_resistance_n(m.resistance, speed_m_s) * m.wheel_radius / (4 * ratio)
@@ -133,7 +135,6 @@ def _start_the_drive(m, x: np.ndarray, v: np.ndarray, speed_m_s: float, acc_m_s2
         offset = gear_mesh.mesh_deflection_m(gp, 0.0, x[ws[4]], loa_p, loa_g, x[pn[1]], x[ws[1]])
         x[pn[4]] = (target - offset) / per_pinion_rad
         x[rotor] = x[pn[4]] + torque / m.coupling_params[coupling.STIFFNESS]
-        m.rotor_reference[w] = x[rotor]
         v[pn[4]] = v[rotor] = ratio * speed_m_s / m.wheel_radius
 
 
@@ -153,6 +154,7 @@ class Simulation:
         self._taps = anti_alias_taps(scenario.sensor)
         self._delay_s = group_delay_s(scenario.sensor)
         self._irregularity = make_irregularity(scenario.irregularity, scenario.seed)
+        self._noise = np.random.default_rng(np.random.SeedSequence([scenario.seed, NOISE_STREAM]))
         self._scratch = make_scratch(self.assembled.model)
         self._profile = _profile_arrays(scenario.speed, 0.0, 0.0)
         self._counters = np.zeros(4, dtype=np.int64)
@@ -211,6 +213,33 @@ class Simulation:
         record_raw(m, self.a, acc_ref, self._wheel, self._raw)
         self._ring[:, :] = self._raw[None, :]
 
+    def set_defects(self, axlebox: int | str, defects: Sequence[RacewayDefect]) -> None:
+        """From now on axlebox ``axlebox`` (index 0–7 or name ``W1-L``…) has ``defects``
+        (empty: healthy); the run goes on from the current state, so a defect can appear or
+        grow between windows. ``Window.truth`` follows."""
+        if isinstance(axlebox, str):
+            if axlebox not in AXLEBOX_NAMES:
+                raise ValueError(f"unknown axlebox {axlebox!r}; use {', '.join(AXLEBOX_NAMES)}")
+            k = AXLEBOX_NAMES.index(axlebox)
+        elif isinstance(axlebox, int) and 0 <= axlebox < len(AXLEBOX_NAMES):
+            k = axlebox
+        else:
+            raise ValueError(f"axlebox index must be 0–7 or a name, got {axlebox!r}")
+        if len(defects) > MAX_DEFECTS_PER_AXLEBOX:
+            raise ValueError(
+                f"at most {MAX_DEFECTS_PER_AXLEBOX} defects per axlebox, got {len(defects)}"
+            )
+        table = pack_defects(defects)
+        m = self.assembled.model
+        m.defects[k, :, :] = 0.0
+        m.defects[k, : table.shape[0]] = table
+        m.n_defects[k] = table.shape[0]
+        changed = {**self.scenario.defects, AXLEBOX_NAMES[k]: tuple(defects)}
+        self.scenario = dataclasses.replace(
+            self.scenario, defects={name: d for name, d in changed.items() if d}
+        )
+        self._truth = truth_of(self.scenario)
+
     def set_speed_profile(self, profile: SpeedProfile) -> None:
         """Follow ``profile`` from now on (its times relative to now, its start = current speed)."""
         x_ref, speed, _ = self._reference(self.time_s)
@@ -260,6 +289,9 @@ class Simulation:
             raise RuntimeError(f"the simulation diverged before t = {self.time_s:.4f} s")
         shaft_hz = self._spin_sum / (n_out * self.decimation) / (2 * math.pi)
         n = N_WHEELS
+        noise = self.scenario.sensor.noise_rms_m_s2
+        if noise > 0:
+            channels[: 3 * n] += self._noise.normal(0.0, noise, (3 * n, n_out))
         return Window(
             t0_s=t_start + self.decimation * self.dt_s - self._delay_s,
             fs_hz=self.fs_hz,
@@ -272,7 +304,7 @@ class Simulation:
             speed_kmh=speed / KMH,
             shaft_hz=shaft_hz,
             position_m=float(self._reference(self.time_s)[0]),
-            truth=self._truth,
+            truth=copy.deepcopy(self._truth),
         )
 
     def windows(self, window_s: float) -> Iterator[Window]:

@@ -72,6 +72,8 @@ def _from_dict(cls: type, data: Any, where: str) -> Any:
         hint = hints[key]
         if dataclasses.is_dataclass(hint):
             kwargs[key] = _from_dict(hint, value, f"{where}.{key}")
+        elif typing.get_origin(hint) is tuple and isinstance(value, list):
+            kwargs[key] = tuple(value)
         else:
             kwargs[key] = value
     try:

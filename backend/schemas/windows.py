@@ -65,6 +65,17 @@ class IngestResult(BaseModel):
     open_alarm_ids: list[int]
 
 
+class QueuedResult(BaseModel):
+    """Queue mode: the window is stored and waits for a worker (``queued``), or the detection
+    refused it (``failed``, with the reason in ``error``)."""
+
+    window_id: str
+    axlebox_id: str
+    recorded_at: datetime
+    status: Literal["queued", "failed"]
+    error: str | None = None
+
+
 class Spectrum(BaseModel):
     frequency_hz: list[float]
     amplitude: list[float]

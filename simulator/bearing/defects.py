@@ -23,6 +23,7 @@ import numpy as np
 RACE, ROW, ANGLE_RAD, WIDTH_M, DEPTH_M = range(5)
 N_COLUMNS = 5
 
+MAX_DEFECTS_PER_AXLEBOX = 4  # room in the car model's table, so defects can change mid-run
 MIN_WIDTH_M = 0.1e-3
 MAX_WIDTH_M = 2.0e-3
 

@@ -112,25 +112,35 @@ def running_resistance_n(coefficients: np.ndarray, speed_m_s: float) -> float:
 
 
 @numba.njit(cache=True)
-def controlled_torque_n_m(
+def demanded_torque_n_m(
     params: np.ndarray, feed_forward_n_m: float, rate_error_rad_s: float, integral_rad: float
 ) -> float:
-    """T = clip(T_ff + Kp·e + Ki·I, ±T_max), N·m, or the constant torque in constant mode.
+    """T_ff + Kp·e + Ki·I, N·m at the rotor before the motor's limit (the constant torque in
+    constant mode).
 
-    In the car the set rate follows the speed profile and I = θ_set − θ_rotor, the integral
-    of the rate error written as an angle (no extra state, no anti-windup)."""
+    In the car the error is the train's speed error and I its position error, both in rotor
+    terms (no extra state, no anti-windup); a braking demand beyond the motor's limit goes to
+    the friction brake (``simulator.forces``)."""
     if params[MODE] == MODE_CONSTANT:
         return params[CONSTANT_TORQUE]
-    torque = feed_forward_n_m + params[KP] * rate_error_rad_s + params[KI] * integral_rad
-    return min(max(torque, -params[MAX_TORQUE]), params[MAX_TORQUE])
+    return feed_forward_n_m + params[KP] * rate_error_rad_s + params[KI] * integral_rad
+
+
+@numba.njit(cache=True)
+def motor_limit_n_m(params: np.ndarray, torque_n_m: float) -> float:
+    """The demand clipped to ±T_max."""
+    return min(max(torque_n_m, -params[MAX_TORQUE]), params[MAX_TORQUE])
 
 
 @numba.njit(cache=True)
 def motor_torque_n_m(params: np.ndarray, rotor_rate_rad_s: float, integral_rad: float) -> float:
     """Air-gap torque on the rotor, N·m, for the rotor rate and the controller's integral state
     (fixed set speed and its feed-forward)."""
-    return controlled_torque_n_m(
-        params, params[FEED_FORWARD], params[SET_RATE] - rotor_rate_rad_s, integral_rad
+    return motor_limit_n_m(
+        params,
+        demanded_torque_n_m(
+            params, params[FEED_FORWARD], params[SET_RATE] - rotor_rate_rad_s, integral_rad
+        ),
     )
 
 

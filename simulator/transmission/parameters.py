@@ -54,9 +54,9 @@ class Gearbox:
 
 
 def _car_control() -> TractionMotorControl:
-    # assumed: Kp 10× the single-motor default, so that the four motors hold the 50 t car on
-    # its reference with damping ratio ≈ 0.8 (Ki·n·i²/r² against the car's mass)
-    return TractionMotorControl(proportional_n_m_s_rad=400.0)
+    # assumed: gains that make the four motors hold the 54 t car on its reference position,
+    # ω = √(n·Ki·i²/(r²·M)) ≈ 2.4 rad/s with damping ratio ≈ 0.6 (n·Kp·i²/r² = 2ζωM)
+    return TractionMotorControl(proportional_n_m_s_rad=1000.0, integral_n_m_rad=2000.0)
 
 
 @dataclass(frozen=True)

@@ -98,14 +98,19 @@ def count_queued(units: list[CarUnit]) -> int:
     )
 
 
+def per_car_bound(options: WorkerOptions, units: list[CarUnit]) -> int:
+    """The queue bound of each car: the total bound shared equally."""
+    return max(1, options.max_queued // len(units))
+
+
 def production_plans(
     fleet: Fleet, options: WorkerOptions, units: list[CarUnit], clock: RunClock, start_index: int
 ) -> list[ProductionPlan]:
     """One plan per process: ``processes`` (default: the cores) capped at the car count."""
     n = max(1, min(options.processes or os.cpu_count() or 1, len(units)))
-    per_car = max(1, options.max_queued // len(units))
+    bound = per_car_bound(options, units)
     return [
-        ProductionPlan(fleet, clock, tuple(units[k::n]), per_car, options.lookahead_s, start_index)
+        ProductionPlan(fleet, clock, tuple(units[k::n]), bound, options.lookahead_s, start_index)
         for k in range(n)
     ]
 
@@ -160,28 +165,8 @@ def run_worker(fleet: Fleet, options: WorkerOptions, signals: StopSignal) -> Run
         leftover = count_queued(run.units)
         if leftover:
             log.info("delivering %d windows left in %s first", leftover, options.queue_root)
-        per_car = max(1, options.max_queued // len(run.units))
-        queues = [DiskQueue(u.queue_dir, per_car) for u in run.units]
-        simulation = None
-        if not options.drain_only:
-            run.clock, start_index = resume_or_start(
-                fleet, options.queue_root, realtime=not options.fast
-            )
-            run.start_run_s = start_index * fleet.sensor.period_s
-            if start_index:
-                log.info(
-                    "resuming the run at t = %.0f s (it started at %s)",
-                    run.start_run_s,
-                    run.clock.iso(0.0),
-                )
-            plans = production_plans(fleet, options, run.units, run.clock, start_index)
-            simulation = SimulationProcesses(plans, run.counters)
-            log.info(
-                "%d simulation process(es) for %d car(s), %s",
-                len(plans),
-                len(run.units),
-                "as fast as possible" if options.fast else "in real time",
-            )
+        queues = [DiskQueue(u.queue_dir, per_car_bound(options, run.units)) for u in run.units]
+        simulation = None if options.drain_only else start_simulation(run)
         senders = [
             threading.Thread(
                 target=deliver,
@@ -207,6 +192,27 @@ def run_worker(fleet: Fleet, options: WorkerOptions, signals: StopSignal) -> Run
         return RunSummary(run.snapshot(), completed)
     finally:
         run.client.close()
+
+
+def start_simulation(run: Run) -> SimulationProcesses:
+    """Resume or start the run's clock and start the simulation processes."""
+    fleet, options = run.fleet, run.options
+    run.clock, start_index = resume_or_start(fleet, options.queue_root, not options.fast)
+    run.start_run_s = start_index * fleet.sensor.period_s
+    if start_index:
+        log.info(
+            "resuming the run at t = %.0f s (it started at %s)",
+            run.start_run_s,
+            run.clock.iso(0.0),
+        )
+    plans = production_plans(fleet, options, run.units, run.clock, start_index)
+    log.info(
+        "%d simulation process(es) for %d car(s), %s",
+        len(plans),
+        len(run.units),
+        "as fast as possible" if options.fast else "in real time",
+    )
+    return SimulationProcesses(plans, run.counters)
 
 
 def watch(

@@ -24,7 +24,10 @@ def free_port() -> int:
 class BackendProcess:
     """``axlewatch serve`` on a free port with its own process group (so it can be killed)."""
 
-    def __init__(self, database_url: str, data_dir: Path, workers: int = 2) -> None:
+    def __init__(
+        self, database_url: str, data_dir: Path, workers: int = 2, env: dict[str, str] | None = None
+    ) -> None:
+        self.extra_env = env or {}
         self.database_url = database_url
         self.data_dir = data_dir
         self.workers = workers
@@ -41,6 +44,7 @@ class BackendProcess:
             AXLEWATCH_LOG_LEVEL="WARNING",
             PYTHONPATH=str(REPO_ROOT),
         )
+        env.update(self.extra_env)
         command = [sys.executable, "-m", "axlewatch", "serve", "--port", str(self.port)]
         command += ["--workers", str(self.workers)]
         with self.log.open("ab") as log:

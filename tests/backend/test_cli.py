@@ -55,3 +55,40 @@ def test_migrations_are_idempotent_and_create_every_table(database_url: str) -> 
 def test_create_key_migrates_a_fresh_database(database_url: str) -> None:
     key = create_key(database_url, "admin", "demo")
     assert key.startswith("axw_")
+
+
+def test_keys_ensure_creates_once_and_refuses_a_changed_secret(
+    database_url: str, clean_env: Path, monkeypatch: pytest.MonkeyPatch, capsys
+) -> None:
+    from fastapi.testclient import TestClient
+
+    from backend.app import create_app
+    from tests.backend.conftest import make_settings
+
+    monkeypatch.setenv("AXLEWATCH_DATABASE_URL", database_url)
+    secret = "compose-admin-secret-0123456789"
+    ensure = ["keys", "ensure", "--role", "admin", "--name", "compose-admin"]
+    assert main([*ensure, "--secret", secret]) == 0
+    assert main([*ensure, "--secret", secret]) == 0  # idempotent
+    assert main(["keys", "list", "--json"]) == 0
+    listed = json.loads(capsys.readouterr().out)
+    assert [(k["name"], k["role"]) for k in listed] == [("compose-admin", "admin")]
+    assert secret not in json.dumps(listed)
+    assert main([*ensure, "--secret", secret + "-changed"]) == 1
+    assert "another secret or role" in capsys.readouterr().err
+    role_changed = ["keys", "ensure", "--role", "read", "--name", "compose-admin"]
+    assert main([*role_changed, "--secret", secret]) == 1
+    assert main([*ensure[:-1], "other", "--secret", "too-short"]) == 2
+    assert "at least 24 characters" in capsys.readouterr().err
+
+    app = create_app(make_settings(database_url, clean_env))
+    try:
+        with TestClient(app) as client:
+            ok = client.get("/api/v1/fleets", headers={"X-API-Key": secret})
+            assert ok.status_code == 200
+            wrong = client.get("/api/v1/fleets", headers={"X-API-Key": secret + "x"})
+            assert wrong.status_code == 401
+    finally:
+        app.state.engine.dispose()
+    assert main(["keys", "revoke", listed[0]["id"]]) == 0
+    assert main([*ensure, "--secret", secret]) == 1  # a revoked key is not brought back

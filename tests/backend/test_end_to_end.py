@@ -1,10 +1,12 @@
 """End to end over real HTTP: register a train, ingest healthy windows, then a real outer-race
 recording (MFPT) on one axlebox: it goes to ``alarm`` with fault ``outer``, the alarm appears,
-acknowledging it works and the other axleboxes stay ``ok``."""
+acknowledging it works and the other axleboxes stay ``ok``. :func:`run_scenario` is shared
+with queue mode (``test_queue_processes.py``)."""
 
 from __future__ import annotations
 
 import uuid
+from collections.abc import Callable
 from datetime import timedelta
 from pathlib import Path
 from typing import Any
@@ -40,7 +42,15 @@ def load_signal(shared_data: Path, entry: dict[str, Any]) -> np.ndarray:
     return np.asarray(mat[variable], dtype=float)
 
 
-def post(client: httpx.Client, box: str, samples: np.ndarray, index: int, fs: float, **speed):
+def post(
+    client: httpx.Client,
+    box: str,
+    samples: np.ndarray,
+    index: int,
+    fs: float,
+    expected: int = 201,
+    **speed: float,
+) -> dict[str, Any]:
     """Binary for even windows, JSON for odd ones; ``speed`` is speed_kmh or shaft_hz."""
     meta = {
         "window_id": str(uuid.uuid4()),
@@ -59,13 +69,28 @@ def post(client: httpx.Client, box: str, samples: np.ndarray, index: int, fs: fl
         )
     else:
         response = client.post("/api/v1/windows", json={**meta, "samples": samples.tolist()})
-    assert response.status_code == 201, response.text
+    assert response.status_code == expected, response.text
     return response.json()
 
 
 def test_outer_race_recording_raises_an_outer_alarm(
     database_url: str, tmp_path: Path, shared_data: Path, bearing_manifest: dict[str, Any]
 ) -> None:
+    run_scenario(database_url, tmp_path, shared_data, bearing_manifest)
+
+
+def run_scenario(
+    database_url: str,
+    tmp_path: Path,
+    shared_data: Path,
+    bearing_manifest: dict[str, Any],
+    server_env: dict[str, str] | None = None,
+    until_processed: Callable[[httpx.Client], None] | None = None,
+) -> None:
+    """The scenario inline (default), or in queue mode with ``server_env`` and
+    ``until_processed(read_client)`` waiting for the workers (responses are then 202)."""
+    queued = until_processed is not None
+    expected = 202 if queued else 201
     outer = manifest_entry(bearing_manifest, "mfpt/OuterRaceFault_vload_1.mat")
     normal = manifest_entry(bearing_manifest, "cwru/normal_0_97.mat")
     assert outer["fault"]["location"] == "outer" and normal["fault"]["location"] == "none"
@@ -79,7 +104,7 @@ def test_outer_race_recording_raises_an_outer_alarm(
 
     upgrade_database(database_url)
     keys = {role: create_key(database_url, role) for role in ("ingest", "read", "admin")}
-    server = BackendProcess(database_url, tmp_path, workers=1).start()
+    server = BackendProcess(database_url, tmp_path, workers=1, env=server_env).start()
     clients = {
         role: httpx.Client(base_url=server.url, headers={"X-API-Key": key}, timeout=30)
         for role, key in keys.items()
@@ -101,22 +126,28 @@ def test_outer_race_recording_raises_an_outer_alarm(
         x_normal = load_signal(shared_data, normal)
         for i in range(4):
             window = x_normal[i * int(fs_normal) : (i + 1) * int(fs_normal)]
-            result = post(ingest, FAULTY, window, i, fs_normal, shaft_hz=fr_normal)
-            assert result["status"] == "ok" and result["health"] == "ok"
+            result = post(ingest, FAULTY, window, i, fs_normal, expected, shaft_hz=fr_normal)
+            assert queued or (result["status"] == "ok" and result["health"] == "ok")
         for j, box in enumerate(OTHERS):
             for i in range(4):
-                post(ingest, box, healthy(100 * j + i) / 9.80665, i, FS_HZ, speed_kmh=SPEED_KMH)
+                x = healthy(100 * j + i) / 9.80665
+                post(ingest, box, x, i, FS_HZ, expected, speed_kmh=SPEED_KMH)
 
         # faulty: the MFPT outer-race recording in half-second windows
         fs, fr = ev["sampling_rate_hz"], ev["shaft_hz"]
         x_outer = load_signal(shared_data, outer)
         n = int(fs / 2)
-        states = []
+        states, faulty_ids = [], []
         for i in range(5):
-            result = post(ingest, FAULTY, x_outer[i * n : (i + 1) * n], 4 + i, fs, shaft_hz=fr)
-            assert result["status"] == "alarm" and result["fault"] == "outer"
-            states.append(result["health"])
-        assert states == ["ok", "ok", "alarm", "alarm", "alarm"]
+            x = x_outer[i * n : (i + 1) * n]
+            result = post(ingest, FAULTY, x, 4 + i, fs, expected, shaft_hz=fr)
+            faulty_ids.append(result["window_id"])
+            if not queued:
+                assert result["status"] == "alarm" and result["fault"] == "outer"
+                states.append(result["health"])
+        assert queued or states == ["ok", "ok", "alarm", "alarm", "alarm"]
+        if until_processed is not None:
+            until_processed(read)
 
         summary = read.get("/api/v1/fleet/summary").json()
         by_id = {item["axlebox_id"]: item for item in summary["items"]}
@@ -128,6 +159,9 @@ def test_outer_race_recording_raises_an_outer_alarm(
         assert alarms["total"] == 1
         alarm = alarms["items"][0]
         assert alarm["axlebox_id"] == FAULTY and alarm["fault"] == "outer"
+        # raised by the third faulty window, updated by the fourth and fifth
+        assert alarm["first_window_id"] == faulty_ids[0] and alarm["n_windows"] == 5
+        assert alarm["last_window_id"] == faulty_ids[-1]
         bpfo = alarm["evidence"]["indicators"]["bpfo"]
         assert bpfo["exceeded"] and bpfo["frequency_hz"] == pytest.approx(orders["bpfo"] * fr)
 

@@ -14,15 +14,13 @@ from sqlalchemy import func, select
 
 from backend.db import transaction
 from backend.models import DiagnosisRecord, Window
-from backend.services.assets import current_bearing
 from backend.services.ingestion import (
     STANDARD_GRAVITY_M_S2,
     Limits,
-    diagnose_stored_window,
     parse_json_window,
     purge_raw_samples,
-    store_window,
 )
+from backend.services.queued import diagnose_stored_window, store_queued_window
 from tests.backend.conftest import T0, headers, window_json
 from tests.backend.signals import FS_HZ, SPEED_KMH, healthy
 
@@ -306,9 +304,8 @@ def test_store_and_diagnose_steps_run_apart_and_the_second_is_idempotent(
 ) -> None:
     body = window_json(healthy(9))
     data = parse_json_window(json.dumps(body).encode(), Limits())
-    with transaction(app.state.sessions) as session:
-        bearing = current_bearing(session, body["axlebox_id"])
-        store_window(session, data, bearing.id, shaft_hz=30.0)
+    stored, created = store_queued_window(app.state.sessions, data)
+    assert created and stored["status"] == "queued"
     assert row_counts(app) == {"windows": 1, "raw": 1, "diagnoses": 0}
     policy = app.state.health_policy
     first = diagnose_stored_window(app.state.sessions, body["window_id"], policy)

@@ -35,19 +35,20 @@ def test_stable_at_350_kmh_on_fra_class_4() -> None:
     """No blow-up, no drift: windows keep their mean load and their level (1 s here; 60 s in
     bench/ and docs/validation.md)."""
     sim = Simulation(fra(4, 350.0))
+    wheel_load = sim.scenario.vehicle.total_mass_kg * 9.81 / 8
     carbody_x = sim.assembled.index.dof_table[0, 0]
     levels = []
     loads = []
     for window in sim.windows(0.25):
         assert np.all(np.isfinite(window.accel_vertical))
         # long-wave FRA 4 irregularity at 350 km/h bounces the car near 1 Hz: ±15 %
-        assert window.wheel_rail_forces.mean() == pytest.approx(62.17e3, rel=0.15)
+        assert window.wheel_rail_forces.mean() == pytest.approx(wheel_load, rel=0.15)
         loads.append(window.wheel_rail_forces.mean())
         levels.append(rms(window.accel_vertical).mean())
         assert abs(sim.x[carbody_x]) < 0.01  # the car holds the reference position
         if sim.time_s > 1.0 - 1e-9:
             break
-    assert np.mean(loads) == pytest.approx(62.17e3, rel=0.05)
+    assert np.mean(loads) == pytest.approx(wheel_load, rel=0.05)
     assert max(levels) < 2.0 * min(levels)
 
 

@@ -1,13 +1,15 @@
-"""Health checks (no key): liveness and database readiness."""
+"""Health checks (no key): liveness, and readiness of the database (and Redis in queue
+mode)."""
 
 from __future__ import annotations
 
+import redis
 from fastapi import APIRouter
 from fastapi.responses import JSONResponse
 from sqlalchemy import text
 from sqlalchemy.exc import SQLAlchemyError
 
-from backend.api.deps import Sessions
+from backend.api.deps import Sessions, Stream
 from backend.errors import error_response
 
 router = APIRouter(tags=["health checks"])
@@ -20,13 +22,18 @@ def healthz() -> dict[str, str]:
 
 @router.get(
     "/readyz",
-    summary="The database answers",
-    responses={503: {"description": "database unreachable"}},
+    summary="The database (and in queue mode Redis) answers",
+    responses={503: {"description": "database or Redis unreachable"}},
 )
-def readyz(factory: Sessions) -> JSONResponse:
+def readyz(factory: Sessions, stream: Stream) -> JSONResponse:
     try:
         with factory() as session:
             session.execute(text("SELECT 1"))
     except SQLAlchemyError as exc:
         return error_response(503, f"database unreachable: {type(exc).__name__}")
+    if stream is not None:
+        try:
+            stream.client.ping()
+        except redis.RedisError as exc:
+            return error_response(503, f"redis unreachable: {type(exc).__name__}")
     return JSONResponse({"status": "ready"})

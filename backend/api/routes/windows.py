@@ -2,17 +2,20 @@
 
 from __future__ import annotations
 
+import logging
 import uuid
 from typing import Annotated, Any, Literal
 
+import redis
 from fastapi import APIRouter, Path, Request
 from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
-from backend.api.deps import INGEST, READ, AppSettings, Policy, Sessions
+from backend.api.deps import INGEST, READ, AppSettings, Policy, Sessions, Stream
 from backend.errors import ApiError
 from backend.schemas.windows import (
     IngestResult,
+    QueuedResult,
     SamplesOut,
     WindowDetail,
     json_body_schema,
@@ -23,9 +26,13 @@ from backend.services.ingestion import (
     parse_binary_window,
     parse_json_window,
 )
+from backend.services.queued import store_queued_window
 from backend.services.reads import window_detail, window_samples
 
+log = logging.getLogger("axlewatch.backend.ingest")
+
 router = APIRouter(prefix="/api/v1/windows", tags=["windows"])
+WindowResult = IngestResult | QueuedResult
 WindowPath = Annotated[uuid.UUID, Path(description="the window's UUID")]
 
 BINARY_QUERY = [
@@ -54,11 +61,12 @@ def limits_of(settings: Any) -> Limits:
     "",
     dependencies=[INGEST],
     status_code=201,
-    response_model=IngestResult,
-    summary="Ingest one window: diagnose it and store window, diagnosis and spectra",
+    response_model=WindowResult,
+    summary="Ingest one window: diagnose it (inline) or queue it (queue mode); store it",
     openapi_extra={"requestBody": json_body_schema(), "parameters": BINARY_QUERY},
     responses={
-        200: {"model": IngestResult, "description": "this window_id was stored before"},
+        200: {"model": WindowResult, "description": "this window_id was stored before"},
+        202: {"model": QueuedResult, "description": "queue mode: stored, diagnosis queued"},
         404: {"description": "unknown axlebox"},
         409: {"description": "window_id used before for other content"},
         413: {"description": "body too large"},
@@ -67,7 +75,11 @@ def limits_of(settings: Any) -> Limits:
     },
 )
 async def post_window(
-    request: Request, factory: Sessions, settings: AppSettings, policy: Policy
+    request: Request,
+    factory: Sessions,
+    settings: AppSettings,
+    policy: Policy,
+    stream: Stream,
 ) -> JSONResponse:
     content_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
     if content_type not in ("application/json", "application/octet-stream"):
@@ -91,11 +103,23 @@ async def post_window(
             data = parse_json_window(body, limits)
         else:
             data = parse_binary_window(query, body, limits)
-        return ingest_window(factory, data, policy)
+        if stream is None:
+            return ingest_window(factory, data, policy)
+        result, created = store_queued_window(factory, data)
+        if created:
+            try:
+                stream.append(result["window_id"])
+            except redis.RedisError:  # committed: the workers' requeue pass appends it later
+                log.exception(
+                    "window %s stored but not appended to the stream", data.meta.window_id
+                )
+        return result, created
 
     result, created = await run_in_threadpool(work)
-    payload = IngestResult.model_validate(result).model_dump(mode="json")
-    return JSONResponse(payload, status_code=201 if created else 200)
+    model = QueuedResult if result["status"] in ("queued", "failed") else IngestResult
+    payload = model.model_validate(result).model_dump(mode="json")
+    status = 200 if not created else 202 if model is QueuedResult else 201
+    return JSONResponse(payload, status_code=status)
 
 
 @router.get(

@@ -27,12 +27,18 @@ PROGRESS = re.compile(r"simulated (\d+) windows .* \| sent (\d+) \| queued (\d+)
 AXLEBOXES = [f"C1-B{b}-A{a}-{s}" for b in (1, 2) for a in (1, 2) for s in "LR"]
 
 
-def fleet_file(tmp_path: Path, duration_s: float, defects: Sequence[dict[str, Any]] = ()) -> Path:
-    """One train of one car at 300 km/h (reached in 1.7 s), a 0.25 s window every second."""
+def fleet_file(
+    tmp_path: Path,
+    duration_s: float,
+    defects: Sequence[dict[str, Any]] = (),
+    window_s: float = 0.25,
+) -> Path:
+    """One train of one car at 300 km/h (reached in 1.7 s), a window every second from
+    t = 2 s (the first one at 300 km/h)."""
     fleet = {
         "name": "test",
         "duration_s": duration_s,
-        "sensor": {"window_s": 0.25, "period_s": 1.0, "min_speed_kmh": 250},
+        "sensor": {"window_s": window_s, "period_s": 1.0, "min_speed_kmh": 280},
         "route": [{"accelerate_to_kmh": 300, "accel_m_s2": 50.0}, {"cruise_s": 3600}],
         "trains": [{"id": "T01", "defects": list(defects)}],
     }
@@ -93,7 +99,7 @@ def test_a_run_registers_its_assets_and_delivers_every_window_once_through_an_ou
         for box in wheelset["axleboxes"]
     ]
     assert sorted(boxes) == sorted(f"T01-{b}" for b in AXLEBOXES)
-    # windows start at t = 2, 3, ... 6 s (below 250 km/h before): five per axlebox
+    # windows start at t = 2, 3, ... 6 s: five per axlebox
     per_box = {box: live_backend.window_ids(box) for box in boxes}
     assert all(len(ids) == 5 for ids in per_box.values()), per_box
     every = [w for ids in per_box.values() for w in ids]
@@ -143,7 +149,8 @@ def test_defective_axleboxes_end_in_alarm_with_their_fault_and_the_others_stay_o
         {"axlebox": "C1-B1-A1-L", "race": "outer", "width_mm": 1.5},
         {"axlebox": "C1-B2-A2-R", "race": "inner", "width_mm": 1.5},
     ]
-    worker = WorkerProcess(live_backend, fleet_file(tmp_path, 7.0, defects), tmp_path)
+    # 1 s windows (as the demo's): a quarter of a second is too short for a sure diagnosis
+    worker = WorkerProcess(live_backend, fleet_file(tmp_path, 5.0, defects, 1.0), tmp_path)
     assert worker.wait() == 0, worker.log
     summary = live_backend.get("/api/v1/fleet/summary", train_id="T01")["items"]
     state = {item["axlebox_id"]: (item["state"], item["open_alarm_faults"]) for item in summary}

@@ -14,7 +14,7 @@ NOW = 1_800_000_000.0
 def test_a_restart_within_the_run_keeps_the_epoch_and_skips_the_time_it_was_down(
     tmp_path: Path,
 ) -> None:
-    fleet = load_fleet("demo")  # 1800 s, a window every 10 s
+    fleet = replace(load_fleet("demo"), duration_s=1800.0)  # a window every 10 s
     clock, first = resume_or_start(fleet, tmp_path, realtime=True, now_s=NOW)
     assert (clock.epoch_s, first) == (NOW, 0)
     clock, first = resume_or_start(fleet, tmp_path, realtime=True, now_s=NOW + 125.0)
@@ -22,7 +22,7 @@ def test_a_restart_within_the_run_keeps_the_epoch_and_skips_the_time_it_was_down
 
 
 def test_a_finished_run_or_another_fleet_starts_a_new_run(tmp_path: Path) -> None:
-    fleet = load_fleet("demo")
+    fleet = replace(load_fleet("demo"), duration_s=1800.0)
     resume_or_start(fleet, tmp_path, realtime=True, now_s=NOW)
     clock, first = resume_or_start(fleet, tmp_path, realtime=True, now_s=NOW + 1800.0)
     assert (clock.epoch_s, first) == (NOW + 1800.0, 0)
@@ -32,7 +32,7 @@ def test_a_finished_run_or_another_fleet_starts_a_new_run(tmp_path: Path) -> Non
 
 
 def test_a_fast_run_starts_anew_and_forgets_the_real_time_one(tmp_path: Path) -> None:
-    fleet = load_fleet("demo")
+    fleet = replace(load_fleet("demo"), duration_s=1800.0)
     resume_or_start(fleet, tmp_path, realtime=True, now_s=NOW)
     clock, first = resume_or_start(fleet, tmp_path, realtime=False, now_s=NOW + 10.0)
     assert (clock.epoch_s, first) == (NOW + 10.0 - 1800.0, 0)
