@@ -124,4 +124,4 @@ class Settings(BaseSettings):
 
 def load_settings(env_file: str | Path | None = ".env", **overrides: object) -> Settings:
     """Build the settings object once, from the environment and ``env_file``."""
-    return Settings(_env_file=env_file, **overrides)  # type: ignore[call-arg]
+    return Settings(_env_file=env_file, **overrides)  # type: ignore[call-arg, arg-type]

@@ -1,9 +1,10 @@
-"""Cost of the tapered-roller ``bearing_force`` per call, as a ratio to the linear connection.
+"""Cost of the tapered-roller ``bearing_force`` per call, healthy and with two defects.
 
-Both kernels are called from one compiled loop with the same arguments (a loaded journal
-at 300 km/h, the displacement and shaft angle changing every call, as in the step loop),
-best of several repeats, in the same run. Also prints the cost of the 8 axleboxes per
-force evaluation and the real-time factor of the single-axlebox rig
+The kernel is called from one compiled loop (a loaded journal at 300 km/h, the
+displacement and shaft angle changing every call, as in the step loop), best of several
+repeats, in the same run. Also prints the cost of the 8 axleboxes per force evaluation
+(their share of the whole car's step is in ``bench_simulator.py``) and the real-time factor
+of the single-axlebox rig
 (``simulator.bearing.test_rig``) at Δt = 1/102400 s.
 Run: ``.venv/bin/python bench/bench_bearing.py``.
 """
@@ -24,8 +25,6 @@ from simulator.bearing.defects import Race, RacewayDefect, pack_defects
 from simulator.bearing.geometry import TaperedRollerBearing
 from simulator.bearing.load_zone import solve_load_zone
 from simulator.bearing.test_rig import AxleboxRig, random_vertical_load_n, run_rig
-from simulator.parameters import AxleboxConnection
-from simulator.vehicle import axlebox_connection
 
 CALLS = 200_000
 REPEATS = 7
@@ -80,18 +79,12 @@ def main() -> None:
     healthy = np.zeros((0, 5))
     defective = pack_defects([RacewayDefect(Race.OUTER, 1e-3), RacewayDefect(Race.INNER, 1e-3)])
     rel_disp = solve_load_zone(params, healthy, np.array([0.0, 0.0, 60e3])).rel_disp_m
-    linear_params = axlebox_connection.pack_params(AxleboxConnection())
-
-    t_linear = best_ns_per_call(
-        make_loop(axlebox_connection.bearing_force), linear_params, healthy, rel_disp
-    )
     roller_loop = make_loop(tapered_roller.bearing_force)
     t_healthy = best_ns_per_call(roller_loop, params, healthy, rel_disp)
     t_defect = best_ns_per_call(roller_loop, params, defective, rel_disp)
     print(f"numba {numba.__version__}, {CALLS} calls, best of {REPEATS}, 60 kN radial load")
-    print(f"linear spring-damper:      {t_linear:7.1f} ns/call")
-    print(f"tapered roller, healthy:   {t_healthy:7.1f} ns/call = {t_healthy / t_linear:5.1f} x")
-    print(f"tapered roller, 2 defects: {t_defect:7.1f} ns/call = {t_defect / t_linear:5.1f} x")
+    print(f"tapered roller, healthy:   {t_healthy:7.1f} ns/call")
+    print(f"tapered roller, 2 defects: {t_defect:7.1f} ns/call = {t_defect / t_healthy:5.2f} x")
     print(f"8 axleboxes per force eval: {8 * t_defect / 1e3:7.2f} us")
 
     rig = AxleboxRig()

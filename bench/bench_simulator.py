@@ -97,9 +97,14 @@ def profile_us(scenario: str, calls: int = 20_000) -> dict[str, float]:
             F._contact_forces(m, x, v, f, sc, 1.0 + 1e-4 * i, 83.3, irr, x0, dx, wheel)
 
     @numba.njit
-    def connections(m, x, v, irr, x0, dx, sc, wheel, f, n):
+    def bearings(m, x, v, irr, x0, dx, sc, wheel, f, n):
         for _ in range(n):
             F._axlebox_forces(m, x, v, f, sc)
+
+    @numba.njit
+    def transmissions(m, x, v, irr, x0, dx, sc, wheel, f, n):
+        for i in range(n):
+            F._transmission_forces(m, x, v, f, sc, 1.0 + 1e-4 * i, 83.3, 0.0)
 
     @numba.njit
     def suspensions(m, x, v, irr, x0, dx, sc, wheel, f, n):
@@ -124,7 +129,8 @@ def profile_us(scenario: str, calls: int = 20_000) -> dict[str, float]:
         "track (rails, pads, slabs, mortar)": track,
         "wheel-rail contact (8 wheels)": contact,
         "suspensions": suspensions,
-        "axlebox connections (8)": connections,
+        "axlebox tapered roller bearings (8)": bearings,
+        "traction-gear transmissions (4)": transmissions,
     }
     for name, fn in parts.items():
         args = (m, x, v, *irr, sc, wheel, out if fn is whole else f)

@@ -32,7 +32,7 @@ from simulator.transmission.motor_torque import (
 from simulator.vehicle.suspension import add_suspension_forces
 
 N_WHEELS = 8
-BRAKE_HOLD_RATE_RAD_S = 0.2  # friction brake regularisation: full torque above this spin rate
+BRAKE_FADE_RATE_RAD_S = 0.2  # braking torques fade out below this wheel spin rate
 # raw channels recorded per step: axlebox z, y, x acceleration; wheel normal, lateral force
 N_CHANNELS = 40
 
@@ -331,11 +331,16 @@ def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
         pin = pn[4]
         demand = demanded_torque_n_m(m.motor_params, feed_forward, rate_error, angle_error)
         torque = motor_limit_n_m(m.motor_params, demand)
+        # blended braking: what the motor cannot brake, the axle's friction brake does (up to
+        # its limit); both
+        # fade out as the wheel stops (below BRAKE_FADE_RATE): braking never reverses it
+        brake = max(ratio * min(demand - torque, 0.0), -m.brake_max_torque)
+        if demand < 0.0:
+            fade = min(max(v[ws[4]], 0.0) / BRAKE_FADE_RATE_RAD_S, 1.0)
+            torque *= fade
+            brake *= fade
         f[rotor] += torque
-        # blended braking: what the motor cannot brake, the axle's friction brake does; its
-        # torque opposes the spin and fades out below BRAKE_HOLD_RATE (it cannot reverse it)
-        spin_share = min(max(v[ws[4]], 0.0) / BRAKE_HOLD_RATE_RAD_S, 1.0)
-        f[ws[4]] += ratio * min(demand - torque, 0.0) * spin_share
+        f[ws[4]] += brake
         # the rotor turns about −y: the stator's reaction on the frame is +T about +y
         f[m.dof[m.frame_of_ws[w], 4]] += torque
         t_c = coupling_torque_n_m(m.coupling_params, x[rotor], x[pin], v[rotor], v[pin])

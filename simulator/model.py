@@ -77,6 +77,7 @@ Model = namedtuple(
         "motor_params",  # packed ``motor_torque`` parameters
         "resistance",  # [a, b, c] of the car's running resistance
         "gear_ratio",
+        "brake_max_torque",  # N·m per axle, friction brake
         "drive_inertia_per_acc",  # N·m at the rotor per m/s² of reference acceleration
         "wheel_radius",
         "contact_half",
@@ -355,6 +356,7 @@ def _transmission_arrays(vehicle: VehicleParameters, bodies: list) -> dict:
         "motor_params": motor_torque.pack_params(t.control, t.resistance),
         "resistance": motor_torque.pack_resistance(t.resistance),
         "gear_ratio": ratio,
+        "brake_max_torque": w.brake_max_torque_n_m,
         "drive_inertia_per_acc": (
             vehicle.total_mass_kg / 4 * w.wheel_radius_m + rotating / w.wheel_radius_m
         )

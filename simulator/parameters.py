@@ -45,6 +45,7 @@ class WheelsetParameters:
     wheel_radius_m: float = 0.46
     contact_half_distance_m: float = 0.7465  # half of the 1493 mm contact-point distance
     journal_half_span_m: float = 1.0  # assumed: lateral position of the axlebox centres
+    brake_max_torque_n_m: float = 25e3  # assumed: friction (disc) brake limit per axle
 
 
 @dataclass(frozen=True)

@@ -140,7 +140,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
 def load_scenario(source: str | Path) -> Scenario:
     """A scenario from a .toml/.json file, or one of the named examples (``list_scenarios``)."""
     path = Path(source)
-    if not path.suffix and str(source) in list_scenarios():
+    if str(source) in list_scenarios():
         text = resources.files("simulator.scenarios").joinpath(f"{source}.toml").read_text()
         return scenario_from_dict(tomllib.loads(text))
     if not path.is_file():

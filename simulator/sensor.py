@@ -2,8 +2,9 @@
 
 The model is integrated at fs·D (D = ``steps_per_sample``); before keeping every D-th
 sample the channels pass a Kaiser-window low-pass FIR (scipy ``kaiserord``/``firwin``) with
-its passband edge at ``passband_fraction``·fs and ≥ ``stopband_attenuation_db`` from fs/2
-(the output Nyquist frequency) up. Linear phase keeps the shape of impacts; the group delay
+its passband edge at ``passband_fraction``·fs (the sensor's bandwidth) and
+≥ ``stopband_attenuation_db`` from 1.25 × that edge or fs/2 (the output Nyquist frequency),
+whichever is lower, up. Linear phase keeps the shape of impacts; the group delay
 (n_taps − 1)/2 raw steps is subtracted from the window time stamps.
 """
 
@@ -13,6 +14,8 @@ import numpy as np
 import scipy.signal
 
 from simulator.parameters import SensorParameters
+
+STOP_EDGE_PER_BANDWIDTH = 1.25
 
 
 def time_step_s(sensor: SensorParameters) -> float:
@@ -33,7 +36,7 @@ def anti_alias_taps(sensor: SensorParameters) -> np.ndarray:
     if sensor.steps_per_sample == 1:
         return np.ones(1)
     edge_pass = sensor.passband_fraction * sensor.sample_rate_hz
-    edge_stop = 0.5 * sensor.sample_rate_hz
+    edge_stop = min(0.5 * sensor.sample_rate_hz, STOP_EDGE_PER_BANDWIDTH * edge_pass)
     width = (edge_stop - edge_pass) / (0.5 * fs_raw)
     n_taps, beta = scipy.signal.kaiserord(sensor.stopband_attenuation_db, width)
     n_taps |= 1

@@ -22,6 +22,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 import scipy.signal
+import scipy.stats
 
 from simulator.modes import modal_analysis, zhai_stability_limit
 from simulator.parameters import (
@@ -227,7 +228,7 @@ def healthy(out: Path, seconds: float) -> dict[str, Any]:
     axes[0].set(
         xlabel="time (s)",
         ylabel="vertical acceleration (m/s²)",
-        title="healthy-300kmh-fra6 (linear axlebox connection)",
+        title="healthy-300kmh-fra6",
     )
     axes[0].legend(fontsize=8)
     axes[1].set(xlabel="frequency (Hz)", ylabel="W1-L PSD ((m/s²)²/Hz)", xlim=(0, 12_800))
@@ -240,21 +241,128 @@ def healthy(out: Path, seconds: float) -> dict[str, Any]:
     return results
 
 
+DEFECT_WIDTHS_M = (0.4e-3, 0.6e-3, 1.0e-3)
+PAPER_INNER_RMS_M_S2 = (23.34, 24.9, 25.08, 26.37)  # healthy, inner 0.4, 0.6, 1 mm
+ENVELOPE_BAND_HZ = (2000.0, 8000.0)
+
+
+def _squared_envelope_spectrum(x: np.ndarray, fs: float) -> tuple[np.ndarray, np.ndarray]:
+    """Band-pass (FFT mask), |analytic signal|², its amplitude spectrum."""
+    spectrum = np.fft.rfft(x - x.mean())
+    f = np.fft.rfftfreq(x.size, 1 / fs)
+    spectrum[(f < ENVELOPE_BAND_HZ[0]) | (f > ENVELOPE_BAND_HZ[1])] = 0.0
+    envelope = np.abs(scipy.signal.hilbert(np.fft.irfft(spectrum, x.size))) ** 2
+    return f, np.abs(np.fft.rfft(envelope - envelope.mean())) / x.size
+
+
+def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
+    """Healthy, inner- and outer-race defects of 0.4, 0.6, 1 mm on W1-L at 300 km/h, FRA 6:
+    indicators of W1-L and its bogie neighbours, time signals, envelope spectra, the gear
+    mesh line, and ``backend.detection`` on 1 s windows."""
+    from backend.detection import diagnose, get_bearing
+    from simulator.bearing.defects import Race, RacewayDefect
+    from simulator.bearing.geometry import bpfi_hz, bpfo_hz
+
+    base = load_scenario("healthy-300kmh-fra6")
+    cases = {"healthy": {}}
+    for race in (Race.INNER, Race.OUTER):
+        for width in DEFECT_WIDTHS_M:
+            name = f"{race.name.lower()} {width * 1e3:.1f} mm"
+            cases[name] = {"W1-L": (RacewayDefect(race, width),)}
+    signals: dict[str, np.ndarray] = {}
+    table: dict[str, Any] = {}
+    catalogue = get_bearing("axlebox-trb-130x240")
+    for name, defects in cases.items():
+        sim = Simulation(dataclasses.replace(base, defects=defects))
+        sim.advance(0.1)
+        windows = [sim.advance(1.0) for _ in range(int(seconds))]
+        accel = np.concatenate([w.accel_vertical for w in windows], axis=1)
+        signals[name] = accel
+        shaft_hz = float(np.mean([w.shaft_hz[0] for w in windows]))
+        verdicts = [
+            diagnose(w.accel_vertical[0], w.fs_hz, float(w.shaft_hz[0]), catalogue).fault
+            for w in windows
+        ]
+        table[name] = {
+            "rms": _rms(accel[:4]).round(2).tolist(),
+            "kurtosis": scipy.stats.kurtosis(accel[:4], axis=1, fisher=False).round(2).tolist(),
+            "detection_w1l": verdicts,
+            "shaft_hz": shaft_hz,
+        }
+    fs = base.sensor.sample_rate_hz
+    bearing = base.bearing
+    shown = ("healthy", "inner 0.4 mm", "inner 1.0 mm", "outer 0.4 mm", "outer 1.0 mm")
+    fig, axes = plt.subplots(len(shown), 1, figsize=(9, 10), sharex=True, sharey=True)
+    for ax, name in zip(axes, shown, strict=True):
+        t = np.arange(signals[name].shape[1]) / fs
+        keep = t < 0.1
+        ax.plot(t[keep] * 1e3, signals[name][0, keep], lw=0.5)
+        ax.set_title(f"W1-L, {name}", fontsize=9)
+        ax.set_ylabel("m/s²")
+    axes[-1].set_xlabel("time (ms)")
+    fig.suptitle("Vertical axlebox acceleration in the car, 300 km/h, FRA 6")
+    fig.tight_layout()
+    fig.savefig(out / "validation_bearing_time_signals.png", dpi=110)
+    plt.close(fig)
+    fig, axes = plt.subplots(len(shown), 1, figsize=(9, 10), sharex=True)
+    fr = table["healthy"]["shaft_hz"]
+    for ax, name in zip(axes, shown, strict=True):
+        f, env = _squared_envelope_spectrum(signals[name][0], fs)
+        keep = f < 1200
+        ax.semilogy(f[keep], env[keep], lw=0.6)
+        fault = bpfi_hz(bearing, fr) if name.startswith("inner") else bpfo_hz(bearing, fr)
+        label = "BPFI" if name.startswith("inner") else "BPFO"
+        for k in (1, 2, 3):
+            ax.axvline(k * fault, color="r", ls=":", lw=0.8)
+        ax.set_title(f"W1-L, {name} (dotted: kinematic {label} × k)", fontsize=9)
+    axes[-1].set_xlabel("frequency (Hz)")
+    fig.suptitle(f"Squared envelope spectra, {ENVELOPE_BAND_HZ[0]:g}–{ENVELOPE_BAND_HZ[1]:g} Hz")
+    fig.tight_layout()
+    fig.savefig(out / "validation_bearing_envelope_spectra.png", dpi=110)
+    plt.close(fig)
+    z_gear = base.vehicle.transmission.gears.gear_teeth
+    f, p = scipy.signal.welch(signals["healthy"][0], fs=fs, nperseg=16384)
+    fig, ax = plt.subplots(figsize=(9, 3.5))
+    keep = (f > 1500) & (f < 3200)
+    ax.semilogy(f[keep], p[keep], lw=0.6)
+    ax.axvline(z_gear * fr, color="r", ls=":", lw=0.8)
+    ax.set(xlabel="frequency (Hz)", ylabel="PSD ((m/s²)²/Hz)")
+    ax.set_title(f"W1-L healthy: gear mesh line at z_gear·fr = {z_gear}·{fr:.2f} Hz (dotted)")
+    fig.tight_layout()
+    fig.savefig(out / "validation_gear_mesh.png", dpi=110)
+    plt.close(fig)
+    near = (np.abs(f - z_gear * fr) < 300) & (np.abs(f - z_gear * fr) > 20)
+    at = np.abs(f - z_gear * fr) <= 2 * (f[1] - f[0])
+    return {
+        "seconds": seconds,
+        "cases": table,
+        "paper_inner_rms": PAPER_INNER_RMS_M_S2,
+        "gear_mesh_hz": z_gear * fr,
+        "gear_mesh_line_over_local_median": float(p[at].max() / np.median(p[near])),
+    }
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("docs/images"))
     parser.add_argument("--stability-s", type=float, default=60.0)
     parser.add_argument("--healthy-s", type=float, default=10.0)
+    parser.add_argument("--bearings-s", type=float, default=4.0)
+    parser.add_argument("--only", choices=["bearings"], help="run only this part")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
-    summary = {
-        "static_and_modes": static_and_modes(),
-        "irregularity": irregularity_psd(args.out),
-        "seam": seam(args.out),
-        "convergence": convergence(args.out),
-        "healthy": healthy(args.out, args.healthy_s),
-        "stability": stability(args.out, args.stability_s),
-    }
+    if args.only == "bearings":
+        summary = {"bearings": bearings_in_the_car(args.out, args.bearings_s)}
+    else:
+        summary = {
+            "static_and_modes": static_and_modes(),
+            "irregularity": irregularity_psd(args.out),
+            "seam": seam(args.out),
+            "convergence": convergence(args.out),
+            "healthy": healthy(args.out, args.healthy_s),
+            "stability": stability(args.out, args.stability_s),
+            "bearings": bearings_in_the_car(args.out, args.bearings_s),
+        }
     print(json.dumps(summary, indent=2))
 
 

@@ -3,12 +3,14 @@
 Writes a compressed ``.npz`` with, at the sensor rate: ``time_s`` (n), ``accel_vertical``,
 ``accel_lateral``, ``accel_longitudinal`` (8, n) m/s², ``wheel_rail_vertical_n``,
 ``wheel_rail_lateral_n`` (8, n) N, ``speed_kmh`` (n); plus ``fs_hz``, ``axlebox_names``,
-``shaft_hz`` (windows, 4) and the scenario as TOML text (``scenario_toml``).
+``shaft_hz`` (windows, 4), the scenario as TOML text (``scenario_toml``) and each axlebox's
+true defect state as JSON (``truth_json``: for evaluation, never a hint to the backend).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
 import sys
 import time
@@ -30,9 +32,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "simulate",
         help="Run the vehicle-track-bearing simulator offline and write the signals to a file",
         description=(
-            "Run the vehicle-track simulator on SCENARIO (a .toml/.json file or a named "
-            "example) and write every axlebox's accelerations, the wheel-rail forces and the "
-            "speed to a compressed .npz."
+            "Run the vehicle-track-bearing simulator on SCENARIO (a .toml/.json file or a "
+            "named example; healthy and defective bearings in any mix) and write every "
+            "axlebox's accelerations, the wheel-rail forces, the speed and the true defect "
+            "state to a compressed .npz."
         ),
         epilog="Named scenarios: " + ", ".join(_named_scenarios()),
     )
@@ -109,6 +112,7 @@ def run(args: argparse.Namespace, settings: Settings) -> int:
         "fs_hz": np.array(sim.fs_hz),
         "axlebox_names": np.array(windows[0].axlebox_names),
         "scenario_toml": np.array(tomli_w.dumps(scenario_to_dict(scenario))),
+        "truth_json": np.array(json.dumps(windows[-1].truth)),
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     np.savez_compressed(args.out, **data)

@@ -4,9 +4,10 @@ Per round: take over entries a dead worker left pending (older than the claim ti
 read new ones; diagnose each (:func:`backend.services.queued.diagnose_stored_window`,
 idempotent), then acknowledge it. A window is acknowledged only once its diagnosis is
 committed, so a worker killed at any point loses nothing: its entries stay pending and
-another worker claims them. Once per requeue margin, one worker of the group re-appends
-windows stored in the database but missing from the stream (an XADD that failed after the
-window was committed).
+another worker claims them. A window whose diagnosis raises an unexpected error on each of
+``MAX_DELIVERIES`` deliveries is marked failed, so it does not hold back its axlebox. Once
+per requeue margin, one worker of the group re-appends windows stored in the database but
+missing from the stream (an XADD that failed after the window was committed).
 """
 
 from __future__ import annotations
@@ -31,6 +32,7 @@ from backend.services.stream import Message, WindowStream
 
 log = logging.getLogger("axlewatch.process")
 ERROR_PAUSE_S = 1.0
+MAX_DELIVERIES = 5
 
 
 @dataclass(frozen=True)
@@ -68,7 +70,7 @@ class QueueWorker:
 
     def run(self) -> None:
         """Process until stopped; errors of Redis or the database pause and retry."""
-        self.stream.ensure_group()
+        self.stream.join(self.options.consumer)
         log.info("worker %s reading %s", self.options.consumer, self.stream.stream)
         while not self.stopping.is_set():
             try:
@@ -77,6 +79,10 @@ class QueueWorker:
             except Exception:
                 log.exception("worker %s: round failed; retrying", self.options.consumer)
                 self.stopping.wait(ERROR_PAUSE_S)
+        try:
+            self.stream.leave(self.options.consumer)
+        except Exception:
+            log.exception("worker %s: could not leave the group", self.options.consumer)
         log.info("worker %s stopped after %d windows", self.options.consumer, self.diagnosed)
 
     def next_messages(self) -> list[Message]:
@@ -103,6 +109,14 @@ class QueueWorker:
                     refuse_stored_window(self.sessions, window_id, exc.message, self.policy)
                 else:
                     log.warning("window %s dropped: %s", window_id, exc.message)
+            except Exception as exc:
+                # a window that fails every time would hold back its axlebox's health forever
+                attempts = self.stream.deliveries(entry_id)
+                if attempts < MAX_DELIVERIES:
+                    raise
+                log.exception("window %s failed %d times; giving up", window_id, attempts)
+                reason = f"diagnosis failed {attempts} times: {type(exc).__name__}: {exc}"
+                refuse_stored_window(self.sessions, window_id, reason, self.policy)
             self.stream.finish([entry_id])
             self.diagnosed += 1
 

@@ -15,7 +15,7 @@ from typing import Any
 
 from sqlalchemy import delete, func, select, update
 from sqlalchemy.exc import IntegrityError
-from sqlalchemy.orm import Session, sessionmaker
+from sqlalchemy.orm import Session, sessionmaker, undefer
 
 from backend.db import transaction, without_transaction
 from backend.errors import ApiError, not_found
@@ -73,36 +73,52 @@ def store_queued_window(
             return stored_result(session, existing, data), False
 
 
-def _lock_health(session: Session, axlebox_id: str) -> None:
-    """Serialise the folding of one axlebox's windows (SQLite: its single writer already)."""
-    session.execute(
-        select(AxleboxHealth.axlebox_id)
+def _lock_health(session: Session, axlebox_id: str, window_id: str) -> bool:
+    """Take the axlebox's health lock, which serialises the folding of its windows (SQLite:
+    its single writer already); returns whether ``window_id`` is diagnosed already."""
+    diagnosed = select(DiagnosisRecord.window_id).where(DiagnosisRecord.window_id == window_id)
+    row = session.execute(
+        select(AxleboxHealth.axlebox_id, diagnosed.exists())
         .where(AxleboxHealth.axlebox_id == axlebox_id)
-        .with_for_update()
-    )
+        .with_for_update(of=AxleboxHealth)
+    ).one()
+    return bool(row[1])
 
 
-def fold_ready(session: Session, axlebox_id: str, policy: HealthPolicy) -> int:
+Diagnosed = tuple[Window, DiagnosisRecord]
+
+
+def fold_ready(
+    session: Session, axlebox_id: str, policy: HealthPolicy, new: Diagnosed | None = None
+) -> int:
     """Fold into health the diagnosed windows of the axlebox that no undiagnosed older one
-    precedes, in arrival order; returns how many. Call it under the health lock."""
+    precedes, in arrival order, and forget them; ``new`` is a window diagnosed in this
+    transaction (its entry still ``queued``), marked ``diagnosed`` if it has to wait.
+    Returns how many were folded. Call it under the health lock."""
     entries = session.execute(
         select(QueuedWindow.window_id, QueuedWindow.state)
         .where(QueuedWindow.axlebox_id == axlebox_id)
         .order_by(QueuedWindow.received_at, QueuedWindow.window_id)
     ).all()
+    new_id = new[0].id if new is not None else None
     ready = []
     for window_id, state in entries:
-        if state == "queued":
-            break
-        if state == "diagnosed":
+        if state == "diagnosed" or window_id == new_id:
             ready.append(window_id)
+        elif state == "queued":
+            break
+    if new_id is not None and new_id not in ready:
+        _set_state(session, new_id, "diagnosed")
     if not ready:
         return 0
-    windows = {w.id: w for w in session.scalars(select(Window).where(Window.id.in_(ready)))}
-    query = select(DiagnosisRecord).where(DiagnosisRecord.window_id.in_(ready))
-    records = {r.window_id: r for r in session.scalars(query)}
+    known: dict[str, Diagnosed] = {new_id: new} if new is not None and new_id else {}
+    others = [window_id for window_id in ready if window_id not in known]
+    if others:
+        windows = {w.id: w for w in session.scalars(select(Window).where(Window.id.in_(others)))}
+        query = select(DiagnosisRecord).where(DiagnosisRecord.window_id.in_(others))
+        known.update({r.window_id: (windows[r.window_id], r) for r in session.scalars(query)})
     for window_id in ready:
-        update_health(session, windows[window_id], records[window_id], policy)
+        update_health(session, *known[window_id], policy)
     session.execute(delete(QueuedWindow).where(QueuedWindow.window_id.in_(ready)))
     return len(ready)
 
@@ -115,6 +131,21 @@ def _set_state(session: Session, window_id: str, state: str, error: str | None =
     )
 
 
+def _stored(session: Session, window_id: str) -> tuple[Window, dict[str, float], bool]:
+    """The window with its samples, its bearing's fault orders and whether it is diagnosed
+    already, in one round trip; 404 for an unknown window."""
+    diagnosed = select(DiagnosisRecord.window_id).where(DiagnosisRecord.window_id == window_id)
+    row = session.execute(
+        select(Window, BearingInstallation.fault_orders, diagnosed.exists())
+        .join(BearingInstallation, BearingInstallation.id == Window.bearing_id)
+        .where(Window.id == window_id)
+        .options(undefer(Window.samples))
+    ).first()
+    if row is None:
+        raise not_found("window", window_id)
+    return row[0], row[1], bool(row[2])
+
+
 def diagnose_stored_window(
     sessions: sessionmaker[Session], window_id: str, policy: HealthPolicy
 ) -> DiagnosisRecord:
@@ -125,28 +156,26 @@ def diagnose_stored_window(
     refuses the signal (the worker then calls :func:`refuse_stored_window`).
     """
     with sessions() as session:
-        window = session.get(Window, window_id)
-        if window is None:
-            raise not_found("window", window_id)
-        done = session.get(DiagnosisRecord, window_id)
-        if done is not None:
-            return done
+        without_transaction(session)
+        window, orders, done = _stored(session, window_id)
+        if done:
+            return _diagnosis_of(session, window_id)
         if window.samples is None:
             raise ApiError(410, f"raw samples of window {window_id} are no longer kept")
         samples = decode_float32(window.samples).astype(float)
-        bearing = session.get(BearingInstallation, window.bearing_id)
-        assert bearing is not None
-        orders = bearing.fault_orders
     diagnosis = run_detection(samples, window.sample_rate_hz, window.shaft_hz, orders)
     with transaction(sessions) as session:
-        _lock_health(session, window.axlebox_id)
-        done = session.get(DiagnosisRecord, window_id)
-        if done is not None:  # diagnosed meanwhile by a worker that reclaimed the message
-            return done
+        if _lock_health(session, window.axlebox_id, window_id):
+            return _diagnosis_of(session, window_id)  # diagnosed meanwhile (reclaimed message)
         record = diagnosis_record(window, diagnosis)
         insert_row(session, record)
-        _set_state(session, window_id, "diagnosed")
-        fold_ready(session, window.axlebox_id, policy)
+        fold_ready(session, window.axlebox_id, policy, new=(window, record))
+    return record
+
+
+def _diagnosis_of(session: Session, window_id: str) -> DiagnosisRecord:
+    record = session.get(DiagnosisRecord, window_id)
+    assert record is not None
     return record
 
 
@@ -161,8 +190,7 @@ def refuse_stored_window(
         )
         if axlebox_id is None:
             return
-        _lock_health(session, axlebox_id)
-        if session.get(DiagnosisRecord, window_id) is not None:
+        if _lock_health(session, axlebox_id, window_id):
             return
         _set_state(session, window_id, "failed", error)
         fold_ready(session, axlebox_id, policy)

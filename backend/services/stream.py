@@ -57,6 +57,18 @@ class WindowStream:
             if "BUSYGROUP" not in str(exc):
                 raise
 
+    def join(self, consumer: str) -> None:
+        """Register ``consumer`` in the group (creating both if missing)."""
+        self.ensure_group()
+        self.client.xgroup_createconsumer(self.stream, self.group, consumer)
+
+    def leave(self, consumer: str) -> None:
+        """Remove ``consumer`` from the group if nothing is pending for it (its pending
+        entries, if any, stay for another worker to claim)."""
+        consumers: Any = self.client.xinfo_consumers(self.stream, self.group)
+        if any(c["name"] == consumer and int(c["pending"]) == 0 for c in consumers):
+            self.client.xgroup_delconsumer(self.stream, self.group, consumer)
+
     def append(self, window_id: str) -> str:
         """XADD one window; returns the entry id."""
         return str(self.client.xadd(self.stream, {"window_id": window_id}))
@@ -84,6 +96,13 @@ class WindowStream:
             self.stream, self.group, consumer, min_idle_time=min_idle_ms, count=count
         )
         return _messages(reply[1])
+
+    def deliveries(self, entry_id: str) -> int:
+        """How many times the entry was delivered (0 once acknowledged)."""
+        pending: Any = self.client.xpending_range(
+            self.stream, self.group, min=entry_id, max=entry_id, count=1
+        )
+        return int(pending[0]["times_delivered"]) if pending else 0
 
     def finish(self, entry_ids: list[str]) -> None:
         """Acknowledge and delete entries in one round trip."""

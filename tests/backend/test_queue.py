@@ -21,6 +21,7 @@ from backend.db import transaction
 from backend.migrate import upgrade_database
 from backend.models import Alarm, AxleboxHealth, BearingInstallation, DiagnosisRecord, QueuedWindow
 from backend.security import create_api_key
+from backend.services import processor
 from backend.services.ingestion import Limits, WindowData, ingest_window, parse_json_window
 from backend.services.processor import QueueWorker, WorkerOptions
 from backend.services.queued import diagnose_stored_window, store_queued_window
@@ -259,3 +260,44 @@ def test_inline_mode_reports_no_queue(client: TestClient, keys: dict[str, str]) 
     status = client.get("/api/v1/queue", headers=headers(keys["read"]))
     assert status.status_code == 200 and status.json()["processing"] == "inline"
     assert status.json()["length"] is None
+
+
+def test_a_window_failing_every_time_is_given_up_and_releases_its_axlebox(
+    queue_app: FastAPI,
+    queue_train: None,
+    stream: WindowStream,  # noqa: F811
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Fault injection: the diagnosis of one window raises an unexpected error (a bug) on
+    every delivery; after MAX_DELIVERIES it is marked failed and the next window of its
+    axlebox is folded."""
+    sessions = queue_app.state.sessions
+    ids = []
+    for i in range(2):
+        result = store_queued_window(sessions, data_of(window_json(healthy(40 + i), index=i)))
+        ids.append(result[0]["window_id"])
+        stream.append(ids[-1])
+    real = processor.diagnose_stored_window
+
+    def broken_for_the_first(sessions: Any, window_id: str, policy: Any) -> Any:
+        if window_id == ids[0]:
+            raise RuntimeError("injected bug")
+        return real(sessions, window_id, policy)
+
+    monkeypatch.setattr(processor, "diagnose_stored_window", broken_for_the_first)
+    worker = worker_of(queue_app, stream, claim_idle_s=0.001, batch=1)
+    stream.ensure_group()
+    failures = 0
+    for _ in range(40):
+        try:
+            worker.process(worker.next_messages())
+        except RuntimeError:
+            failures += 1
+        if stream.stats().length == 0:
+            break
+    assert failures == processor.MAX_DELIVERIES - 1
+    with sessions() as session:
+        entry = session.get(QueuedWindow, ids[0])
+        assert entry.state == "failed" and "injected bug" in entry.error
+        assert session.get(AxleboxHealth, BOX).last_window_id == ids[1]
+        assert health_summary(session, BOX)["baseline_n"] == 1

@@ -39,8 +39,7 @@ def drained(read: httpx.Client) -> bool:
     return (status["length"], status["queued"], status["diagnosed"]) == (0, 0, 0)
 
 
-@pytest.mark.parametrize("n_workers", [1, 3])
-def test_end_to_end_in_queue_mode(
+def run_queued_scenario(
     n_workers: int,
     database_url: str,
     tmp_path: Path,
@@ -62,6 +61,27 @@ def test_end_to_end_in_queue_mode(
     finally:
         codes = [worker.stop() for worker in workers]
     assert codes == [0] * n_workers, [w.log.read_text()[-2000:] for w in workers]
+
+
+def test_end_to_end_in_queue_mode_with_one_worker(
+    database_url: str,
+    tmp_path: Path,
+    shared_data: Path,
+    bearing_manifest: dict[str, Any],
+    stream: WindowStream,  # noqa: F811
+) -> None:
+    run_queued_scenario(1, database_url, tmp_path, shared_data, bearing_manifest, stream)
+
+
+def test_end_to_end_in_queue_mode_with_three_workers(
+    postgres_url: str,
+    tmp_path: Path,
+    shared_data: Path,
+    bearing_manifest: dict[str, Any],
+    stream: WindowStream,  # noqa: F811
+) -> None:
+    """On PostgreSQL, the database of multi-worker deployments."""
+    run_queued_scenario(3, postgres_url, tmp_path, shared_data, bearing_manifest, stream)
 
 
 def test_a_killed_worker_loses_no_window_and_none_is_diagnosed_twice(

@@ -17,6 +17,7 @@ import time
 from pathlib import Path
 
 import httpx
+import pytest
 
 from axlewatch.cli.demo import DemoPaths
 
@@ -68,6 +69,7 @@ def answers(url: str) -> bool:
         return False
 
 
+@pytest.mark.slow
 def test_demo_runs_everything_stops_cleanly_and_keeps_its_data(tmp_path: Path) -> None:
     data_dir = tmp_path / "demo-data"
     demo = Demo(data_dir, tmp_path)

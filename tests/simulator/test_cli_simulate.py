@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import numpy as np
@@ -40,3 +41,15 @@ def test_bad_output_suffix_is_rejected(tmp_path: Path, capsys: pytest.CaptureFix
     code = main(["simulate", "smooth-300kmh", "--out", str(tmp_path / "x.csv")])
     assert code == 2
     assert ".npz" in capsys.readouterr().err
+
+
+def test_simulate_a_defect_scenario_records_its_truth(tmp_path: Path) -> None:
+    out = tmp_path / "outer.npz"
+    code = main(["simulate", "outer-1mm-300kmh-fra6", "--duration", "0.1", "--out", str(out)])
+    assert code == 0
+    data = np.load(out)
+    truth = json.loads(str(data["truth_json"]))
+    assert truth["W1-L"] == [
+        {"race": "outer", "width_m": 0.001, "depth_m": 0.001, "angle_rad": 0.0, "row": 0}
+    ]
+    assert all(truth[name] == [] for name in truth if name != "W1-L")

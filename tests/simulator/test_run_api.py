@@ -54,15 +54,23 @@ def test_braking_to_a_stop_and_standing() -> None:
     second = sim.advance(0.3)
     assert second.speed_kmh[-1] == 0.0
     assert np.all(np.isfinite(second.accel_vertical))
-    assert abs(second.shaft_hz[0]) < 0.1 * first.shaft_hz[0]
+    standing = sim.advance(0.2)
+    assert np.all(np.abs(standing.shaft_hz) < 0.05 * first.shaft_hz[0])
 
 
 def test_braking_beyond_adhesion_slides_at_mu_g() -> None:
     """Asking for 20 m/s² gets what friction allows, μ·g ≈ 3.4 m/s²: creep forces saturate."""
     profile = SpeedProfile((SpeedPoint(0.0, 100.0), SpeedPoint(1.0, 28.0)))
     sim = Simulation(dataclasses.replace(smooth(), speed=profile))
-    window = sim.advance(0.2)
-    achieved = np.median(window.accel_longitudinal[:, 2560:])
+    carbody_x = sim.assembled.index.dof_table[0, 0]
+
+    def train_speed(window: Window) -> float:
+        return window.speed_kmh[-1] / 3.6 + sim.v[carbody_x]
+
+    start = train_speed(sim.advance(0.1))
+    # the wheels slide and the drive lines judder (motor and brake torques through the
+    # mesh), so the car's mean deceleration is read from its speed, not a box's signal
+    achieved = (train_speed(sim.advance(0.2)) - start) / 0.2
     mu_g = sim.scenario.contact.friction_coefficient * 9.81
     assert achieved == pytest.approx(-mu_g, rel=0.1)
 

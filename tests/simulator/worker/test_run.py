@@ -80,6 +80,7 @@ def wait_for_windows(backend: LiveBackend, worker: WorkerProcess, n: int) -> Non
         time.sleep(0.2)
 
 
+@pytest.mark.slow
 def test_a_run_registers_its_assets_and_delivers_every_window_once_through_an_outage(
     live_backend: LiveBackend, tmp_path: Path
 ) -> None:
@@ -113,6 +114,7 @@ def test_a_run_registers_its_assets_and_delivers_every_window_once_through_an_ou
     assert (detail["sample_rate_hz"], detail["n_samples"]) == (25600, 6400)
 
 
+@pytest.mark.slow
 def test_sigterm_mid_run_loses_nothing(live_backend: LiveBackend, tmp_path: Path) -> None:
     fleet = fleet_file(tmp_path, duration_s=60.0)
     worker = WorkerProcess(live_backend, fleet, tmp_path)
@@ -128,20 +130,7 @@ def test_sigterm_mid_run_loses_nothing(live_backend: LiveBackend, tmp_path: Path
     assert len(ids) == len(set(ids)) == counts["simulated"]
 
 
-def bearing_defects_in_car_model() -> bool:
-    import simulator.forces
-
-    return simulator.forces.bearing_force.__module__ != "simulator.vehicle.axlebox_connection"
-
-
-@pytest.mark.skipif(
-    not bearing_defects_in_car_model(),
-    reason=(
-        "the car model still uses the linear axlebox connection, which ignores defects "
-        "(simulator/forces.py imports bearing_force from simulator.vehicle.axlebox_connection); "
-        "the tapered-roller bearing of simulator/bearing/tapered_roller.py is not wired in yet"
-    ),
-)
+@pytest.mark.slow
 def test_defective_axleboxes_end_in_alarm_with_their_fault_and_the_others_stay_ok(
     live_backend: LiveBackend, tmp_path: Path
 ) -> None:
