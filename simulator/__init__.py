@@ -1,9 +1,10 @@
 """The axlewatch simulator: vehicle–track–bearing dynamics producing axlebox accelerations.
 
     from simulator import Scenario, load_scenario, Simulation
-    sim = Simulation(load_scenario("healthy-300kmh-fra6"))
+    sim = Simulation(load_scenario("outer-1mm-300kmh-fra6"))
     for window in sim.windows(1.0):
-        ...
+        window.accel_vertical, window.truth   # (8, n) m/s² at the sensors; true defects
+    sim.set_defects("W2-R", [RacewayDefect(Race.INNER, 0.6e-3)])  # between windows
 
 Names are imported lazily so that ``import simulator.bearing`` stays light.
 """

@@ -308,7 +308,7 @@ def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
     fr = table["healthy"]["shaft_hz"]
     for ax, name in zip(axes, shown, strict=True):
         f, env = _squared_envelope_spectrum(signals[name][0], fs)
-        keep = f < 1200
+        keep = (f > 5) & (f < 1200)
         ax.semilogy(f[keep], env[keep], lw=0.6)
         fault = bpfi_hz(bearing, fr) if name.startswith("inner") else bpfo_hz(bearing, fr)
         label = "BPFI" if name.startswith("inner") else "BPFO"
@@ -342,6 +342,25 @@ def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
     }
 
 
+def defect_convergence(seconds: float = 0.3) -> dict[str, Any]:
+    """W1-L RMS and kurtosis with a 1 mm outer defect at Δt and Δt/2 (no sensor noise)."""
+    results = {}
+    for steps in (4, 8):
+        scenario = dataclasses.replace(
+            load_scenario("outer-1mm-300kmh-fra6"),
+            sensor=SensorParameters(steps_per_sample=steps, noise_rms_m_s2=0.0),
+        )
+        x = Simulation(scenario).advance(seconds).accel_vertical[0]
+        results[f"steps_{steps}"] = {
+            "rms": float(_rms(x)),
+            "kurtosis": float(scipy.stats.kurtosis(x, fisher=False)),
+        }
+    results["rms_change_percent"] = (
+        results["steps_8"]["rms"] / results["steps_4"]["rms"] - 1
+    ) * 100
+    return results
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("docs/images"))
@@ -352,7 +371,10 @@ def main() -> None:
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     if args.only == "bearings":
-        summary = {"bearings": bearings_in_the_car(args.out, args.bearings_s)}
+        summary = {
+            "bearings": bearings_in_the_car(args.out, args.bearings_s),
+            "defect_convergence": defect_convergence(),
+        }
     else:
         summary = {
             "static_and_modes": static_and_modes(),
@@ -362,6 +384,7 @@ def main() -> None:
             "healthy": healthy(args.out, args.healthy_s),
             "stability": stability(args.out, args.stability_s),
             "bearings": bearings_in_the_car(args.out, args.bearings_s),
+            "defect_convergence": defect_convergence(),
         }
     print(json.dumps(summary, indent=2))
 

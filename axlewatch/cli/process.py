@@ -45,13 +45,13 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run(args: argparse.Namespace, settings: Settings) -> int:
     """Process until SIGTERM/SIGINT; 2 for invalid options. The schema is the backend's
     (``axlewatch serve`` migrates it)."""
+    if args.batch < 1 or args.block_ms < 1:
+        log.error("--batch and --block-ms must be positive")
+        return 2
     from backend.app import health_policy_of, stream_of
     from backend.db import make_engine, make_session_factory
     from backend.services.processor import QueueWorker, WorkerOptions
 
-    if args.batch < 1 or args.block_ms < 1:
-        log.error("--batch and --block-ms must be positive")
-        return 2
     stream = stream_of(settings.model_copy(update={"processing": "queue"}))
     assert stream is not None
     engine = make_engine(settings.resolved_database_url, pool_size=2)

@@ -75,14 +75,19 @@ def store_queued_window(
 
 def _lock_health(session: Session, axlebox_id: str, window_id: str) -> bool:
     """Take the axlebox's health lock, which serialises the folding of its windows (SQLite:
-    its single writer already); returns whether ``window_id`` is diagnosed already."""
-    diagnosed = select(DiagnosisRecord.window_id).where(DiagnosisRecord.window_id == window_id)
-    row = session.execute(
-        select(AxleboxHealth.axlebox_id, diagnosed.exists())
+    its single writer already); returns whether ``window_id`` is diagnosed already.
+
+    The check is a statement of its own after the lock: on PostgreSQL a statement that
+    waited for a row lock still reads with the snapshot it started with, so a check in the
+    locking statement would miss the diagnosis committed by the transaction it waited for.
+    """
+    session.execute(
+        select(AxleboxHealth.axlebox_id)
         .where(AxleboxHealth.axlebox_id == axlebox_id)
-        .with_for_update(of=AxleboxHealth)
-    ).one()
-    return bool(row[1])
+        .with_for_update()
+    )
+    diagnosed = select(DiagnosisRecord.window_id).where(DiagnosisRecord.window_id == window_id)
+    return session.scalar(diagnosed) is not None
 
 
 Diagnosed = tuple[Window, DiagnosisRecord]

@@ -1,4 +1,4 @@
-"""Figures and indicator table of ``docs/validation_bearing.md``, from the single-axlebox rig.
+"""Figures and indicator table of ``docs/validation.md`` (part 2), from the single-axlebox rig.
 
 Run: ``.venv/bin/python -m simulator.bearing.validation docs/images`` (about 10 s).
 Writes bearing_load_zone.png, bearing_time_signals.png, bearing_envelope_spectra.png,

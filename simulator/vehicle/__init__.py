@@ -1,1 +1,1 @@
-"""The motor car: bodies and their DOF, suspensions, the axlebox–journal connection."""
+"""The motor car: bodies and their DOF (with the transmissions and housing modes), suspensions."""

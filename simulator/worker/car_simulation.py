@@ -68,7 +68,7 @@ def scenario_for(
         wheelset=dataclasses.replace(base.vehicle.wheelset, wheel_radius_m=train.wheel_radius_m),
     )
     specs = car_defects(train, car)
-    defects = {
+    defects: dict[str, tuple[RacewayDefect, ...]] = {
         name: (RacewayDefect(Race.OUTER if specs[name].race == "outer" else Race.INNER, width),)
         for name, width in widths_m.items()
     }

@@ -71,7 +71,7 @@ class FatalError(Exception):
 
 def car_units(fleet: Fleet, queue_root: Path) -> list[CarUnit]:
     """Every simulated car of the fleet, in train order."""
-    units = []
+    units: list[CarUnit] = []
     for t, train in enumerate(fleet.trains):
         for car in range(1, train.cars + 1):
             units.append(CarUnit(len(units), t, car, queue_dir(queue_root, train.id, car)))

@@ -92,3 +92,7 @@ def test_keys_ensure_creates_once_and_refuses_a_changed_secret(
         app.state.engine.dispose()
     assert main(["keys", "revoke", listed[0]["id"]]) == 0
     assert main([*ensure, "--secret", secret]) == 1  # a revoked key is not brought back
+
+
+def test_process_refuses_a_non_positive_batch(clean_env: Path) -> None:
+    assert main(["process", "--batch", "0"]) == 2

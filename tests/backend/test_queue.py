@@ -182,16 +182,21 @@ def test_racing_workers_diagnose_a_window_once(queue_app: FastAPI, queue_train: 
     sessions, policy = queue_app.state.sessions, queue_app.state.health_policy
     window_id = store_queued_window(sessions, data_of(window_json(healthy(3))))[0]["window_id"]
     barrier = threading.Barrier(3)
+    errors: list[BaseException] = []
 
     def diagnose() -> None:
         barrier.wait()
-        diagnose_stored_window(sessions, window_id, policy)
+        try:
+            diagnose_stored_window(sessions, window_id, policy)
+        except BaseException as exc:  # collected: an exception in a thread must fail the test
+            errors.append(exc)
 
     threads = [threading.Thread(target=diagnose) for _ in range(3)]
     for thread in threads:
         thread.start()
     for thread in threads:
         thread.join()
+    assert errors == []
     with sessions() as session:
         assert session.scalar(select(func.count()).select_from(DiagnosisRecord)) == 1
         assert health_summary(session, BOX)["baseline_n"] == 1

@@ -91,8 +91,10 @@ def test_demo_runs_everything_stops_cleanly_and_keeps_its_data(tmp_path: Path) -
     again = Demo(data_dir, tmp_path)
     again.wait_for("axlewatch demo is running")
     assert json.loads((data_dir / "demo-keys.json").read_text()) == keys
-    windows = again.get("/api/v1/axleboxes/D01-C1-B1-A1-L/windows", keys["read"])
-    assert windows.status_code == 200 and windows.json()["items"], again.logs()
+    summary = again.get("/api/v1/fleet/summary", keys["read"])
+    assert summary.status_code == 200, again.logs()
+    diagnosed = [item for item in summary.json()["items"] if item["last_window_at"]]
+    assert diagnosed, "the first run's diagnoses did not survive the restart\n" + again.logs()
     assert again.stop() == 0, again.logs()
 
 

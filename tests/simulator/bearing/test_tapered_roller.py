@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import inspect
 import math
 from dataclasses import replace
 
@@ -63,18 +62,10 @@ def reference_loads(bearing: TaperedRollerBearing, rel_disp: np.ndarray, azimuth
     return force, loads
 
 
-def test_signature_is_the_contract_of_the_axlebox_connection() -> None:
-    names = list(inspect.signature(bearing_force.py_func).parameters)
-    assert names == [
-        "params",
-        "defects",
-        "rel_disp",
-        "rel_vel",
-        "shaft_angle_rad",
-        "shaft_rate_rad_s",
-        "out_force",
-        "out_roller_loads",
-    ]
+def test_the_car_evaluates_this_kernel_for_its_axleboxes() -> None:
+    import simulator.forces
+
+    assert simulator.forces.bearing_force is bearing_force
 
 
 def test_hertz_constant_converts_the_millimetre_formula() -> None:

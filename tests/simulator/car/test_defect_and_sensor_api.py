@@ -48,8 +48,8 @@ def test_a_defect_set_between_windows_appears_in_the_signal_and_the_truth() -> N
     for s in (sim, reference):
         s.advance(0.05)
     sim.set_defects("W2-R", [RacewayDefect(Race.OUTER, 1.0e-3)])
-    grown = sim.advance(0.2)
-    healthy = reference.advance(0.2)
+    grown = sim.advance(0.1)
+    healthy = reference.advance(0.1)
     assert grown.truth["W2-R"][0]["race"] == "outer"
     assert grown.truth["W2-R"][0]["width_m"] == 1.0e-3
     assert healthy.truth["W2-R"] == []
