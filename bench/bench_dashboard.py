@@ -21,7 +21,6 @@ from __future__ import annotations
 import argparse
 import os
 import statistics
-import subprocess
 import sys
 import tempfile
 import time
@@ -49,7 +48,7 @@ from tests.dashboard.browser import (
     serve_dashboard,
     wait_for,
 )
-from tests.dashboard.conftest import free_port
+from tests.live_backend import BackendProcess
 
 GOAL_S = 1.5
 TRAINS = ("B01", "B02")
@@ -112,40 +111,6 @@ def populate(database_url: str, backend_url: str, admin_key: str, n_windows: int
     return time.perf_counter() - start
 
 
-def start_backend(database_url: str, directory: Path) -> tuple[subprocess.Popen[bytes], str]:
-    """The real backend (uvicorn) on a free loopback port; waits until it is ready."""
-    port = free_port()
-    env = {**os.environ, "AXLEWATCH_DATABASE_URL": database_url, "AXLEWATCH_LOG_LEVEL": "WARNING"}
-    process = subprocess.Popen(
-        [
-            sys.executable,
-            "-m",
-            "uvicorn",
-            "backend.app:app_from_environment",
-            "--factory",
-            "--host",
-            "127.0.0.1",
-            "--port",
-            str(port),
-            "--log-level",
-            "warning",
-        ],
-        env=env,
-        stdout=(directory / "backend.log").open("wb"),
-        stderr=subprocess.STDOUT,
-    )
-    url = f"http://127.0.0.1:{port}"
-    deadline = time.monotonic() + 30
-    while time.monotonic() < deadline:
-        try:
-            if httpx.get(url + "/readyz", timeout=1).status_code == 200:
-                return process, url
-        except httpx.TransportError:
-            time.sleep(0.1)
-    process.kill()
-    raise SystemExit(f"backend did not start: see {directory / 'backend.log'}")
-
-
 def load_time(driver: WebDriver, url: str, rendered: Callable[[WebDriver], bool]) -> float:
     """Seconds from navigating to ``url`` until ``rendered(driver)`` holds."""
     driver.get("about:blank")
@@ -169,7 +134,8 @@ def main() -> int:
     upgrade_database(database_url)
     admin_key = create_key(database_url, "admin", "bench-admin")
     read_key = create_key(database_url, "read", "bench-dashboard")
-    backend, backend_url = start_backend(database_url, directory)
+    backend = BackendProcess(database_url, directory, workers=1).start()
+    backend_url = backend.url
     try:
         if reuse:
             print(f"reusing {db_file}")
@@ -214,8 +180,7 @@ def main() -> int:
                     f"median/goal {median / GOAL_S:.2f}"
                 )
     finally:
-        backend.terminate()
-        backend.wait(timeout=10)
+        backend.stop()
     return 0
 
 

@@ -40,7 +40,7 @@ from backend.migrate import upgrade_database
 from backend.security import create_key
 from backend.services.health import HealthPolicy
 from backend.services.ingestion import Limits, ingest_window, parse_binary_window
-from tests.backend.server import BackendProcess
+from tests.live_backend import BackendProcess
 
 FS_HZ = 25_600.0
 SPEED_KMH = 250.0

@@ -15,7 +15,7 @@ import pytest
 import redis
 
 from backend.services.stream import WindowStream
-from tests.backend.server import REPO_ROOT
+from tests.live_backend import REPO_ROOT
 
 TEST_REDIS_URL = os.environ.get("AXLEWATCH_TEST_REDIS_URL", "redis://127.0.0.1:6379/15")
 

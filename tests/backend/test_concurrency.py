@@ -20,8 +20,8 @@ from backend.migrate import upgrade_database
 from backend.models import DiagnosisRecord, Window
 from backend.security import create_key
 from tests.backend.conftest import T0, train_body
-from tests.backend.server import BackendProcess
 from tests.backend.signals import FS_HZ, SPEED_KMH, healthy
+from tests.live_backend import BackendProcess
 
 pytestmark = pytest.mark.slow
 BOXES = [f"T01-C1-B{b}-A{a}-{s}" for b in (1, 2) for a in (1, 2) for s in "LR"]

@@ -19,8 +19,8 @@ import scipy.io
 from backend.migrate import upgrade_database
 from backend.security import create_key
 from tests.backend.conftest import T0, train_body
-from tests.backend.server import BackendProcess
 from tests.backend.signals import FS_HZ, SPEED_KMH, healthy
+from tests.live_backend import BackendProcess
 
 pytestmark = pytest.mark.slow
 FAULTY = "T01-C1-B1-A1-L"

@@ -12,9 +12,6 @@ Set ``AXLEWATCH_SCREENSHOT_DIR`` (e.g. ``docs/images``) to save a screenshot of 
 from __future__ import annotations
 
 import os
-import socket
-import subprocess
-import sys
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -26,6 +23,7 @@ from selenium.webdriver.remote.webdriver import WebDriver
 
 from tests.dashboard import fleet_data
 from tests.dashboard.browser import chromium, chromium_available, serve_dashboard
+from tests.live_backend import BackendProcess
 
 STARTUP_TIMEOUT_S = 30.0
 
@@ -47,27 +45,6 @@ class Backend:
         )
 
 
-def free_port() -> int:
-    """A TCP port on 127.0.0.1 that nothing listens on right now."""
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-def _wait_ready(url: str, process: subprocess.Popen[bytes], log: Path) -> None:
-    deadline = time.monotonic() + STARTUP_TIMEOUT_S
-    while time.monotonic() < deadline:
-        if process.poll() is not None:
-            pytest.fail(f"backend exited with {process.returncode}:\n{log.read_text()[-3000:]}")
-        try:
-            if httpx.get(url + "/readyz", timeout=1.0).status_code == 200:
-                return
-        except httpx.TransportError:
-            pass
-        time.sleep(0.1)
-    pytest.fail(f"backend not ready within {STARTUP_TIMEOUT_S} s:\n{log.read_text()[-3000:]}")
-
-
 @pytest.fixture(scope="session")
 def backend(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Backend]:
     """The real backend in a subprocess on a free port, with a migrated temporary SQLite."""
@@ -81,44 +58,11 @@ def backend(tmp_path_factory: pytest.TempPathFactory) -> Iterator[Backend]:
         role: create_key(database_url, role, f"dashboard-test-{role}")
         for role in ("read", "ingest", "admin")
     }
-    port = free_port()
-    env = {
-        **os.environ,
-        "AXLEWATCH_DATABASE_URL": database_url,
-        "AXLEWATCH_LOG_LEVEL": "WARNING",
-        "AXLEWATCH_DATA_DIR": str(directory),
-    }
-    log = directory / "backend.log"
-    with log.open("wb") as out:
-        process = subprocess.Popen(
-            [
-                sys.executable,
-                "-m",
-                "uvicorn",
-                "backend.app:app_from_environment",
-                "--factory",
-                "--host",
-                "127.0.0.1",
-                "--port",
-                str(port),
-                "--log-level",
-                "warning",
-            ],
-            env=env,
-            stdout=out,
-            stderr=subprocess.STDOUT,
-        )
-    url = f"http://127.0.0.1:{port}"
+    server = BackendProcess(database_url, directory, workers=1).start(STARTUP_TIMEOUT_S)
     try:
-        _wait_ready(url, process, log)
-        yield Backend(url, database_url, keys["read"], keys["ingest"], keys["admin"])
+        yield Backend(server.url, database_url, keys["read"], keys["ingest"], keys["admin"])
     finally:
-        process.terminate()
-        try:
-            process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            process.kill()
-            process.wait()
+        server.stop()
 
 
 @pytest.fixture(scope="session")

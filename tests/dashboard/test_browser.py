@@ -21,7 +21,8 @@ from tests.dashboard.browser import (
     serve_dashboard,
     wait_for,
 )
-from tests.dashboard.conftest import Backend, free_port
+from tests.dashboard.conftest import Backend
+from tests.live_backend import free_port
 
 pytestmark = [pytest.mark.browser, pytest.mark.xdist_group("dashboard")]
 

@@ -12,7 +12,7 @@ import httpx
 import pytest
 
 from axlewatch.cli import main
-from tests.dashboard.conftest import free_port
+from tests.live_backend import free_port
 
 
 def test_dashboard_command_serves_the_app(clean_env: Path) -> None:

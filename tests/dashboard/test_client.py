@@ -7,7 +7,8 @@ import pytest
 
 from dashboard.client import BackendClient, BackendError
 from tests.dashboard import fleet_data
-from tests.dashboard.conftest import Backend, free_port
+from tests.dashboard.conftest import Backend
+from tests.live_backend import free_port
 
 pytestmark = pytest.mark.xdist_group("dashboard")
 

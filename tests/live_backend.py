@@ -1,4 +1,4 @@
-"""A real backend for the HTTP tests: ``axlewatch serve`` in a subprocess on 127.0.0.1."""
+"""A real backend for the tests and benches: ``axlewatch serve`` in a subprocess on 127.0.0.1."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import httpx
 
-REPO_ROOT = Path(__file__).resolve().parents[2]
+REPO_ROOT = Path(__file__).resolve().parents[1]
 
 
 def free_port() -> int:
