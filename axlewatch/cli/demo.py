@@ -48,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``demo`` subcommand."""
     parser = subparsers.add_parser(
         "demo",
-        help="run the whole system on this machine (backend, simulated trains, dashboard)",
+        help="Run the whole system on this machine (backend, simulated trains, dashboard)",
         description=(
             "Start the backend on an embedded SQLite database, create demo keys, stream two "
             "simulated trains (one with a growing outer-race defect, one with an inner-race "

@@ -22,7 +22,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     """Add the ``worker`` subcommand."""
     parser = subparsers.add_parser(
         "worker",
-        help="stream simulated axlebox windows of a fleet to a backend",
+        help="Stream simulated axlebox windows of a fleet to a backend",
         description=(
             "Simulate the trains of a fleet file and post their axlebox windows to the backend, "
             "as on-board units would: registers the trains if missing, paces the windows in "
