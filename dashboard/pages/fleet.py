@@ -212,13 +212,21 @@ def _number(value: float | None) -> str:
     return "–" if value is None else f"{value:.3g}"
 
 
+def state_counts(items: list[dict[str, Any]]) -> dict[str, int]:
+    """Number of axleboxes in each shown state (alarm, warning, ok, no data)."""
+    counts = dict.fromkeys((*STATES, NO_DATA), 0)
+    for item in items:
+        counts[item_state(item)] += 1
+    return counts
+
+
 def counts_view(counts: dict[str, int]) -> html.Div:
-    """Badges with the number of axleboxes in each state."""
+    """Badges with the number of axleboxes in each state, as the cells show them."""
     return html.Div(
-        [state_badge(s, f": {counts.get(s, 0)}") for s in STATES],
+        [state_badge(s, f": {n}") for s, n in counts.items()],
         className="counts",
         id="fleet-count-badges",
-        **{f"data-{s}": str(counts.get(s, 0)) for s in STATES},
+        **{f"data-{s.replace(' ', '-')}": str(n) for s, n in counts.items()},
     )
 
 
@@ -248,7 +256,7 @@ def register(app: Dash, client: BackendClient) -> None:
         else:
             body = [html.Div(trains, id="fleet-grid"), worst_table(items)]
         return [
-            html.Div(counts_view(summary["counts"]), id="fleet-counts-holder"),
+            html.Div(counts_view(state_counts(summary["items"])), id="fleet-counts-holder"),
             *body,
             html.Small(f"Updated {display_time(summary['generated_at'])}", className="text-muted"),
         ]

@@ -53,7 +53,8 @@ def test_fleet_page_shows_every_axlebox_with_its_state_worst_first(
     assert states.pop(fleet_data.SILENT) == "no data"
     assert set(states.values()) == {"ok"}
     [counts] = datasets(browser, "#fleet-count-badges")
-    assert counts["alarm"] == "1" and counts["ok"] == str(N_AXLEBOXES - 1)
+    assert counts["alarm"] == "1" and counts["noData"] == "1"
+    assert counts["ok"] == str(N_AXLEBOXES - 2)
     rows = [row["axlebox"] for row in datasets(browser, "#fleet-worst tbody tr")]
     assert rows[0] == fleet_data.DEFECTIVE and rows[-1] == fleet_data.SILENT
     assert len(rows) == N_AXLEBOXES
