@@ -2,11 +2,11 @@
 
 Only the windows are simulated, not the time between them (a sensor sending 1 s every
 10 s needs a tenth of the run simulated). Within a window the speed is constant, the
-route's speed at mid-window. While the speed and the defects stay the same (cruising) the
-model runs on from window to window; when the speed changes by more than
-``SPEED_STEP_M_S`` or a growing defect reaches its next ``WIDTH_STEP_M`` step, the model
-is built afresh at the new state (the simulator fixes the defects at construction and its
-speed changes must be continuous, which a jump of one period's acceleration is not) and
+route's speed at mid-window. While the speed stays the same (cruising) the model runs on
+from window to window, and a growing defect reaching its next ``WIDTH_STEP_M`` step is
+changed on the running model (``Simulation.set_defects``). When the speed changes by more
+than ``SPEED_STEP_M_S`` the model is built afresh at the new speed (the simulator's speed
+changes must be continuous, which a jump of one period's acceleration is not) and
 ``SETTLE_S`` of it is discarded before the window; each build has its own seed, so it
 meets another stretch of track. A train of several cars simulates the same car model once
 per car, each with its own seeds (track irregularity and roller slip).
@@ -47,6 +47,11 @@ def car_defects(train: TrainSpec, car: int) -> dict[str, DefectSpec]:
     }
 
 
+def raceway_defect(spec: DefectSpec, width_m: float) -> RacewayDefect:
+    """The simulator's defect of ``spec`` at width ``width_m`` (m)."""
+    return RacewayDefect(Race.OUTER if spec.race == "outer" else Race.INNER, width_m)
+
+
 def scenario_for(
     fleet: Fleet,
     train: TrainSpec,
@@ -69,8 +74,7 @@ def scenario_for(
     )
     specs = car_defects(train, car)
     defects: dict[str, tuple[RacewayDefect, ...]] = {
-        name: (RacewayDefect(Race.OUTER if specs[name].race == "outer" else Race.INNER, width),)
-        for name, width in widths_m.items()
+        name: (raceway_defect(specs[name], width),) for name, width in widths_m.items()
     }
     return dataclasses.replace(
         base,
@@ -92,38 +96,42 @@ class CarSimulation:
         self.defects = car_defects(train, car)
         self.simulation: Simulation | None = None
         self.builds = 0
-        self.state: tuple[float, tuple[float | None, ...]] | None = None
+        self.speed_m_s = 0.0  # of the current model
+        self.widths_m: dict[str, float] = {}  # its defects present, by axlebox name
 
-    def model_state(self, planned: PlannedWindow) -> tuple[float, tuple[float | None, ...]]:
-        """Speed (m/s) and defect widths (m, None = absent, quantised to ``WIDTH_STEP_M``)."""
-        widths = []
-        for spec in self.defects.values():
-            width = defect_width_at(spec, planned.t0_s)
-            widths.append(None if width is None else round(width / WIDTH_STEP_M) * WIDTH_STEP_M)
-        return planned.speed_m_s, tuple(widths)
+    def widths_at(self, t_s: float) -> dict[str, float]:
+        """Width (m, quantised to ``WIDTH_STEP_M``) of each defect present at run time ``t_s``,
+        by simulator axlebox name."""
+        widths = {}
+        for name, spec in self.defects.items():
+            width = defect_width_at(spec, t_s)
+            if width is not None:
+                widths[name] = round(width / WIDTH_STEP_M) * WIDTH_STEP_M
+        return widths
 
-    def _needs_new_model(self, state: tuple[float, tuple[float | None, ...]]) -> bool:
-        if self.state is None:
-            return True
-        speed, widths = state
-        return abs(speed - self.state[0]) > SPEED_STEP_M_S or widths != self.state[1]
+    def needs_new_model(self, speed_m_s: float) -> bool:
+        """True when the speed (m/s) differs from the model's by more than ``SPEED_STEP_M_S``
+        (defects change on the running model)."""
+        return abs(speed_m_s - self.speed_m_s) > SPEED_STEP_M_S
 
     def simulate(self, planned: PlannedWindow) -> tuple[float, dict[str, np.ndarray]]:
         """The window ``planned``: its sample rate (Hz) and the vertical acceleration (m/s²)
         of each axlebox by simulator name."""
-        state = self.model_state(planned)
-        if self.simulation is None or self._needs_new_model(state):
-            speed, widths = state
-            present = {
-                name: width
-                for name, width in zip(self.defects, widths, strict=True)
-                if width is not None
-            }
-            scenario = scenario_for(self.fleet, self.train, self.car, speed, present, self.builds)
+        widths = self.widths_at(planned.t0_s)
+        if self.simulation is None or self.needs_new_model(planned.speed_m_s):
+            scenario = scenario_for(
+                self.fleet, self.train, self.car, planned.speed_m_s, widths, self.builds
+            )
             self.simulation = Simulation(scenario)
             self.builds += 1
             self.simulation.advance(SETTLE_S)
-            self.state = state
+            self.speed_m_s = planned.speed_m_s
+        else:
+            for name, width in widths.items():
+                if self.widths_m.get(name) != width:
+                    defect = raceway_defect(self.defects[name], width)
+                    self.simulation.set_defects(name, (defect,))
+        self.widths_m = widths
         window = self.simulation.advance(self.fleet.sensor.window_s)
         signals = {
             name: np.ascontiguousarray(window.accel_vertical[i], dtype=np.float32)

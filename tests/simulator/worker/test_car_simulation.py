@@ -1,6 +1,9 @@
-"""How a car of the fleet becomes a simulator scenario, and when its model is rebuilt."""
+"""How a car of the fleet becomes a simulator scenario, how its defects grow on the running
+model, and when the model is rebuilt."""
 
 from __future__ import annotations
+
+import dataclasses
 
 import pytest
 
@@ -64,15 +67,36 @@ def test_scenario_carries_track_sensor_wheels_speed_and_defect_widths() -> None:
     assert set(scenario.defects) == {"W3-R"}
 
 
-def test_model_is_rebuilt_only_when_the_speed_or_a_defect_step_changes() -> None:
-    car = CarSimulation(FLEET, TRAIN, 1)  # builds nothing until the first window
-    cruising = car.model_state(PlannedWindow(9, 90.0, 83.3))
-    assert cruising == (83.3, (None,))  # the defect appears at 100 s
-    car.state = cruising
-    assert not car._needs_new_model(car.model_state(PlannedWindow(9, 95.0, 83.4)))
-    assert car._needs_new_model(car.model_state(PlannedWindow(10, 95.0, 80.0)))  # braking
-    car.state = car.model_state(PlannedWindow(10, 100.0, 83.3))
-    assert car.state[1][0] == pytest.approx(0.2e-3)
+def test_defect_widths_are_quantised_and_appear_at_their_start() -> None:
+    car = CarSimulation(FLEET, TRAIN, 1)
+    assert car.widths_at(90.0) == {}  # the defect appears at 100 s
+    assert car.widths_at(100.0) == {"W2-L": pytest.approx(0.2e-3)}
     # 0.2 → 1.2 mm over 500 s: the next 0.1 mm step (0.3 mm, rounded) from 125 s
-    assert not car._needs_new_model(car.model_state(PlannedWindow(12, 120.0, 83.3)))
-    assert car._needs_new_model(car.model_state(PlannedWindow(13, 130.0, 83.3)))
+    assert car.widths_at(120.0) == {"W2-L": pytest.approx(0.2e-3)}
+    assert car.widths_at(130.0) == {"W2-L": pytest.approx(0.3e-3)}
+
+
+def test_model_is_rebuilt_only_when_the_speed_changes() -> None:
+    car = CarSimulation(FLEET, TRAIN, 1)  # builds nothing until the first window
+    car.speed_m_s = 83.3
+    assert not car.needs_new_model(83.4)
+    assert car.needs_new_model(80.0)  # braking
+
+
+def test_a_defect_grows_on_the_running_model_and_a_speed_change_rebuilds_it() -> None:
+    fleet = dataclasses.replace(FLEET, sensor=dataclasses.replace(FLEET.sensor, window_s=0.25))
+    car = CarSimulation(fleet, TRAIN, 1)
+    fs_hz, signals = car.simulate(PlannedWindow(9, 90.0, 83.3))
+    model = car.simulation
+    assert model is not None and car.builds == 1 and model.scenario.defects == {}
+    assert fs_hz == 20480 and all(s.shape == (5120,) for s in signals.values())
+    car.simulate(PlannedWindow(10, 100.0, 83.3))  # the defect appears
+    car.simulate(PlannedWindow(13, 130.0, 83.3))  # and reaches 0.3 mm
+    assert car.simulation is model and car.builds == 1
+    (defect,) = model.scenario.defects["W2-L"]
+    assert defect.race == Race.OUTER and defect.width_m == pytest.approx(0.3e-3)
+    car.simulate(PlannedWindow(14, 140.0, 80.0))  # braking: a new model, other track
+    assert car.simulation is not model and car.builds == 2
+    assert car.simulation.scenario.seed == car_seed(TRAIN, 1, 1)
+    (defect,) = car.simulation.scenario.defects["W2-L"]
+    assert defect.width_m == pytest.approx(0.3e-3)
