@@ -4,12 +4,6 @@ started again on the same port and database (the "backend down for a while" test
 
 from __future__ import annotations
 
-import os
-import signal
-import socket
-import subprocess
-import sys
-import time
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -17,63 +11,25 @@ from typing import Any
 import httpx
 import pytest
 
-STARTUP_TIMEOUT_S = 60.0
-PENDING_EXIT_CODE = 3  # axlewatch/cli/pending.py: the subcommand is not built yet
+from tests.live_backend import BackendProcess
 
 
-def free_port() -> int:
-    with socket.socket() as sock:
-        sock.bind(("127.0.0.1", 0))
-        return int(sock.getsockname()[1])
-
-
-class LiveBackend:
-    """``axlewatch serve`` on 127.0.0.1:``port`` with the database at ``database_url``."""
+class LiveBackend(BackendProcess):
+    """``axlewatch serve`` (one worker) on a temporary SQLite file, with ingest and read keys;
+    ``settings`` are extra ``AXLEWATCH_*`` values (lower-case names without the prefix)."""
 
     def __init__(self, tmp_path: Path, **settings: str) -> None:
         from backend.security import create_key
 
-        self.port = free_port()
-        self.url = f"http://127.0.0.1:{self.port}"
-        self.database_url = f"sqlite:///{tmp_path / 'backend.db'}"
-        self.log_path = tmp_path / "backend.log"
-        self.env = {
-            **os.environ,
-            "AXLEWATCH_DATABASE_URL": self.database_url,
-            "AXLEWATCH_DATA_DIR": str(tmp_path / "backend-data"),
-            **{f"AXLEWATCH_{k.upper()}": v for k, v in settings.items()},
-        }
+        data_dir = tmp_path / "backend-data"
+        data_dir.mkdir(parents=True, exist_ok=True)
+        super().__init__(
+            f"sqlite:///{tmp_path / 'backend.db'}",
+            data_dir,
+            workers=1,
+            env={f"AXLEWATCH_{k.upper()}": v for k, v in settings.items()},
+        )
         self.keys = {role: create_key(self.database_url, role, role) for role in ("ingest", "read")}
-        self.process: subprocess.Popen[bytes] | None = None
-
-    def start(self) -> None:
-        command = [sys.executable, "-m", "axlewatch", "-q", "serve"]
-        command += ["--host", "127.0.0.1", "--port", str(self.port)]
-        with self.log_path.open("ab") as log:
-            self.process = subprocess.Popen(command, env=self.env, stdout=log, stderr=log)
-        deadline = time.monotonic() + STARTUP_TIMEOUT_S
-        while time.monotonic() < deadline:
-            code = self.process.poll()
-            if code == PENDING_EXIT_CODE:
-                pytest.skip("`axlewatch serve` is not available yet (issue #6)")
-            if code is not None:
-                raise RuntimeError(f"backend exited with {code}: {self.log_path.read_text()}")
-            try:
-                if httpx.get(f"{self.url}/readyz", timeout=1.0).status_code == 200:
-                    return
-            except httpx.HTTPError:
-                pass
-            time.sleep(0.1)
-        raise RuntimeError(f"backend not ready after {STARTUP_TIMEOUT_S} s")
-
-    def stop(self) -> None:
-        if self.process and self.process.poll() is None:
-            self.process.send_signal(signal.SIGTERM)
-            try:
-                self.process.wait(15)
-            except subprocess.TimeoutExpired:
-                self.process.kill()
-                self.process.wait()
 
     def get(self, path: str, **params: Any) -> Any:
         response = httpx.get(

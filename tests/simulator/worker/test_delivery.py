@@ -21,8 +21,9 @@ from simulator.worker.fleet import Fleet, parse_fleet
 from simulator.worker.progress import DeliveryStats
 from simulator.worker.runner import FatalError, register_fleet
 from simulator.worker.sender import StopSignal, deliver
+from tests.live_backend import free_port
 
-from .conftest import LiveBackend, free_port
+from .conftest import LiveBackend
 
 FAST_RETRY = RetryPolicy(base_s=0.05, max_s=0.2, timeout_s=10.0)
 
