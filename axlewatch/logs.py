@@ -22,6 +22,14 @@ def setup_logging(level: str = "INFO", verbose: int = 0, quiet: int = 0) -> int:
     root = logging.getLogger()
     root.handlers[:] = [handler]
     root.setLevel(numeric)
-    for noisy in ("numba", "matplotlib", "urllib3", "httpx", "httpcore", "PIL"):
+    for noisy in (
+        "numba",
+        "matplotlib",
+        "urllib3",
+        "httpx",
+        "httpcore",
+        "PIL",
+        "alembic.runtime.plugins",
+    ):
         logging.getLogger(noisy).setLevel(max(numeric, logging.WARNING))
     return numeric

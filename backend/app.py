@@ -7,6 +7,7 @@ import contextlib
 import logging
 from collections.abc import AsyncIterator
 
+import anyio
 from fastapi import FastAPI
 from fastapi.concurrency import run_in_threadpool
 
@@ -29,11 +30,16 @@ from backend.errors import install_error_handlers
 from backend.security import KeyCache
 from backend.services.health import HealthPolicy
 from backend.services.hysteresis import HysteresisPolicy
-from backend.services.ingestion import purge_raw_samples
+from backend.services.ingestion import SlotCache, purge_raw_samples
 from backend.services.stream import WindowStream
 
 log = logging.getLogger("axlewatch.backend")
 RETENTION_PERIOD_S = 3600.0
+# Windows ingested at once per process: one diagnosing while another waits for the
+# database. The work holds the GIL most of the time, so more threads only contend for it
+# (8 clients on 2 processes: about 1 ms more server CPU per window than with this limit).
+INGEST_THREADS = 2
+SLOT_CACHE_S = 5.0  # see backend.services.ingestion.SlotCache
 
 DESCRIPTION = """Condition monitoring of railway axlebox bearings.
 
@@ -83,6 +89,7 @@ def create_app(settings: Settings) -> FastAPI:
 
     @contextlib.asynccontextmanager
     async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
+        app.state.ingest_limiter = anyio.CapacityLimiter(INGEST_THREADS)
         task = asyncio.create_task(purge_periodically())
         try:
             yield
@@ -105,6 +112,7 @@ def create_app(settings: Settings) -> FastAPI:
     app.state.sessions = factory
     app.state.health_policy = health_policy_of(settings)
     app.state.key_cache = KeyCache(settings.api_key_cache_s)
+    app.state.slot_cache = SlotCache(SLOT_CACHE_S)
     app.state.stream = stream_of(settings)
     install_error_handlers(app)
     for module in (probes, fleets, trains, axleboxes, windows, alarms, summary, queue):

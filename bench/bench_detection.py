@@ -1,13 +1,17 @@
 """Speed of ``diagnose`` per 1 s window at 25.6 kHz, as ratios to one numpy.fft.rfft.
 
 Targets (issue #3): fixed band <= 8x one rfft of the same length, automatic band <= 40x.
-Both are measured in the same run, single-threaded, in CPU time, best of several rounds, on the
-synthetic outer-race window of the test suite. Also measured: the FFTs alone that the
-fixed-band path needs (plain and tapered rfft, the envelope's inverse FFT and rfft, the
-band-passed signal's irfft), the floor of that path; and what the squared envelope spectra
-cost at the reduced rate the library uses (the band shifted to baseband, M = W + A + 1 points)
-against the same computation at the full rate N, for the fixed band and for the 11 bands the
-automatic path scores.
+The baseline is ``numpy.fft.rfft`` of the float64 window of 25 600 samples, as the issue
+defines it (the library itself uses ``scipy.fft``). Both are measured in the same run,
+single-threaded, in CPU time, best of several rounds, on the synthetic outer-race window of
+the test suite. Every call of the fixed-band row reuses the comb layout cached for its shaft
+rate (``indicators.comb_layout``), as consecutive windows at one speed do; the row "new shaft
+rate every call" gives the cost when it is rebuilt for every window. Also measured: the FFTs
+alone that the fixed-band path needs (plain and tapered rfft, the envelope's inverse FFT and
+rfft, the band-passed signal's irfft), the floor of that path; and what the squared envelope
+spectra cost at the reduced rate the library uses (the band shifted to baseband,
+M = W + A + 1 points) against the same computation at the full rate N, for the fixed band
+and for the 11 bands the automatic path scores.
 Run: ``.venv/bin/python bench/bench_detection.py``.
 """
 
@@ -19,6 +23,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import functools
+import itertools
 import math
 import sys
 import time
@@ -140,11 +145,15 @@ def main() -> None:
         for func, data, args, kwargs in calls:
             func(data, *args, **kwargs)
 
+    # 1 000 shaft rates within 0.1 % of the nominal one: the comb layout is rebuilt every call
+    new_shafts = itertools.cycle(shaft * (1 + 1e-3 * np.linspace(0, 1, 1000)))
+
     times = best_times(
         {
             "fft": lambda: np.fft.rfft(x),
             "floor": fixed_band_ffts,
             "fixed": lambda: diagnose(x, FS, shaft, bearing, fixed),
+            "fixed_new_shaft": lambda: diagnose(x, FS, next(new_shafts), bearing, fixed),
             "auto": lambda: diagnose(x, FS, shaft, bearing, auto),
             "ses_fixed": reduced_rate("fixed"),
             "ses_fixed_full": full_rate("fixed"),
@@ -155,6 +164,7 @@ def main() -> None:
             "fft": 200,
             "floor": 40,
             "fixed": 20,
+            "fixed_new_shaft": 20,
             "auto": 10,
             "ses_fixed": 40,
             "ses_fixed_full": 20,
@@ -166,6 +176,8 @@ def main() -> None:
     print(f"window: {x.size} samples (1 s at {FS:g} Hz), numpy {np.__version__}")
     print(f"one numpy.fft.rfft:      {t_fft * 1e6:8.1f} us")
     print(f"diagnose, fixed band: {t_fixed * 1e3:6.2f} ms = {t_fixed / t_fft:5.1f} x (target 8)")
+    t_new = times["fixed_new_shaft"]
+    print(f"  new shaft rate every call: {t_new * 1e3:6.2f} ms = {t_new / t_fft:5.1f} x")
     t_floor = times["floor"]
     print(f"its FFTs alone:       {t_floor * 1e3:6.2f} ms = {t_floor / t_fft:5.1f} x")
     print(f"diagnose, automatic:  {t_auto * 1e3:6.2f} ms = {t_auto / t_fft:5.1f} x (target 40)")

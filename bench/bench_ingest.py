@@ -27,6 +27,7 @@ import time
 import uuid
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from typing import Any
 from urllib.parse import quote
 
 import httpx
@@ -34,12 +35,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+from backend.app import SLOT_CACHE_S
 from backend.db import make_engine, make_session_factory
 from backend.detection import FaultOrders, diagnose, get_bearing, shaft_rate_hz
 from backend.migrate import upgrade_database
 from backend.security import create_key
+from backend.services import ingestion
 from backend.services.health import HealthPolicy
-from backend.services.ingestion import Limits, ingest_window, parse_binary_window
+from backend.services.ingestion import Limits, SlotCache, ingest_window, parse_binary_window
 from tests.live_backend import BackendProcess
 
 FS_HZ = 25_600.0
@@ -49,6 +52,7 @@ N_CARS = 4
 POSTGRES_URL = os.environ.get(
     "AXLEWATCH_TEST_POSTGRES_URL", "postgresql://postgres@127.0.0.1:5432/test"
 )
+APPLICATION_NAME = "axlewatch-bench-ingest"
 T0 = datetime(2026, 12, 1, tzinfo=UTC)
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
 
@@ -75,10 +79,11 @@ def diagnose_ms(windows: list[np.ndarray], rounds: int = 3) -> float:
     return best * 1e3
 
 
-def cpu_s(pgid: int) -> tuple[float, float]:
-    """User + system CPU seconds of the processes in group ``pgid`` and of all ``postgres``
-    processes (the latter includes any other PostgreSQL activity on the machine)."""
-    group = postgres = 0
+def cpu_s(pgid: int) -> tuple[float, dict[int, float]]:
+    """User + system CPU seconds of the processes in group ``pgid``, and of each ``postgres``
+    process by pid."""
+    group = 0
+    postgres: dict[int, float] = {}
     for entry in os.listdir("/proc"):
         if not entry.isdigit():
             continue
@@ -91,8 +96,23 @@ def cpu_s(pgid: int) -> tuple[float, float]:
         if int(fields[2]) == pgid:
             group += ticks
         elif head.endswith("(postgres"):
-            postgres += ticks
-    return group / CLOCK_TICKS, postgres / CLOCK_TICKS
+            postgres[int(entry)] = ticks / CLOCK_TICKS
+    return group / CLOCK_TICKS, postgres
+
+
+def server_postgres_pids() -> set[int]:
+    """The PostgreSQL processes working for the server under test: its connections (tagged
+    with ``APPLICATION_NAME``) and the WAL writer, checkpointer and background writer. Other
+    jobs using the same PostgreSQL server are left out."""
+    import psycopg
+
+    with psycopg.connect(POSTGRES_URL, autocommit=True) as conn:
+        rows = conn.execute(
+            "SELECT pid FROM pg_stat_activity WHERE application_name = %s OR backend_type IN "
+            "('walwriter', 'checkpointer', 'background writer')",
+            (APPLICATION_NAME,),
+        )
+        return {int(row[0]) for row in rows}
 
 
 def fresh_postgres_url() -> tuple[str, str]:
@@ -102,7 +122,8 @@ def fresh_postgres_url() -> tuple[str, str]:
     with psycopg.connect(POSTGRES_URL, autocommit=True) as conn:
         conn.execute(f'CREATE SCHEMA "{schema}"')
     base = POSTGRES_URL.replace("postgresql://", "postgresql+psycopg://", 1)
-    return f"{base}?options={quote(f'-csearch_path={schema}')}", schema
+    options = quote(f"-csearch_path={schema}")
+    return f"{base}?options={options}&application_name={APPLICATION_NAME}", schema
 
 
 def drop_postgres_schema(schema: str) -> None:
@@ -131,8 +152,10 @@ def run_load(
     clients: int,
     time_limit_s: float,
     pgid: int,
+    postgres: bool,
 ) -> dict[str, float]:
-    """Send ``n`` windows from ``clients`` threads; throughput, latency and server CPU."""
+    """Send ``n`` windows from ``clients`` threads; throughput, latency, server CPU and (with
+    ``postgres``) the CPU of the server's PostgreSQL processes."""
     slots = boxes()
     json_samples = [json.dumps(x.astype(float).tolist()) for x in windows]
     counter = iter(range(n))
@@ -190,6 +213,7 @@ def run_load(
     wall = time.perf_counter() - started
     client = time.process_time() - client_before
     server_after, postgres_after = cpu_s(pgid)
+    pids = server_postgres_pids() if postgres else set()
     if failures:
         raise RuntimeError(f"{len(failures)} failed requests, e.g. {failures[0]}")
     done = len(latencies)
@@ -199,14 +223,19 @@ def run_load(
         "p50_ms": float(np.percentile(latencies, 50) * 1e3),
         "p99_ms": float(np.percentile(latencies, 99) * 1e3),
         "server_cpu_ms": (server_after - server_before) / done * 1e3,
-        "postgres_cpu_ms": (postgres_after - postgres_before) / done * 1e3,
+        "postgres_cpu_ms": sum(
+            postgres_after.get(pid, 0.0) - postgres_before.get(pid, 0.0) for pid in pids
+        )
+        / done
+        * 1e3,
         "client_cpu_ms": client / done * 1e3,
     }
 
 
-def in_process_ms(database_url: str, windows: list[np.ndarray], n: int = 72) -> float:
+def in_process_ms(database_url: str, windows: list[np.ndarray], n: int = 72) -> tuple[float, float]:
     """CPU time per window of ``ingest_window`` called directly (no HTTP, one window at a
-    time, binary windows), ms, after 8 windows of warm-up."""
+    time, binary windows), ms, after 8 windows of warm-up; and the part of it spent in the
+    diagnosis there (which runs slower between database calls than in a loop of its own)."""
     engine = make_engine(database_url)
     factory = make_session_factory(engine)
     slots = boxes()
@@ -224,14 +253,28 @@ def in_process_ms(database_url: str, windows: list[np.ndarray], n: int = 72) -> 
         )
         for i in range(n)
     ]
+    detection = ingestion.run_detection
+    spent = [0.0]
+
+    def timed_detection(*args: Any) -> Any:
+        started = time.process_time()
+        try:
+            return detection(*args)
+        finally:
+            spent[0] += time.process_time() - started
+
     try:
+        cache = SlotCache(SLOT_CACHE_S)  # as in the server
         for window in data[:8]:
-            ingest_window(factory, window, HealthPolicy())
+            ingest_window(factory, window, HealthPolicy(), cache)
+        ingestion.run_detection = timed_detection
         started = time.process_time()
         for window in data[8:]:
-            ingest_window(factory, window, HealthPolicy())
-        return (time.process_time() - started) / (n - 8) * 1e3
+            ingest_window(factory, window, HealthPolicy(), cache)
+        total = time.process_time() - started
+        return total / (n - 8) * 1e3, spent[0] / (n - 8) * 1e3
     finally:
+        ingestion.run_detection = detection
         engine.dispose()
 
 
@@ -270,6 +313,7 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                         args.clients,
                         args.time_limit,
                         server.process.pid,
+                        kind == "postgresql",
                     )  # warm-up
                     result = run_load(
                         server.url,
@@ -280,12 +324,15 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                         args.clients,
                         args.time_limit,
                         server.process.pid,
+                        kind == "postgresql",
                     )
                     rows.append({"database": kind, "encoding": encoding, **result})
             finally:
                 server.stop()
-            service = in_process_ms(database_url, windows)
-            return [{**row, "service_cpu_ms": service} for row in rows]
+            service, in_place = in_process_ms(database_url, windows)
+            return [
+                {**row, "service_cpu_ms": service, "service_diagnose_ms": in_place} for row in rows
+            ]
         finally:
             if schema is not None:
                 drop_postgres_schema(schema)
@@ -320,9 +367,9 @@ def main() -> None:
     print(
         "| database | encoding | windows | windows/s | p50 ms | p99 ms | server CPU "
         "| PostgreSQL CPU | client CPU | overhead | overhead / diagnose "
-        "| service alone (no HTTP, serial) |"
+        "| service alone (no HTTP, serial) | of which diagnose |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
         overhead = r["server_cpu_ms"] + postgres - t_diag
@@ -330,7 +377,8 @@ def main() -> None:
             f"| {r['database']} | {r['encoding']} | {r['windows']} | {r['rate']:.1f} "
             f"| {r['p50_ms']:.0f} | {r['p99_ms']:.0f} | {r['server_cpu_ms']:.1f} "
             f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {overhead:.1f} "
-            f"| {overhead / t_diag:.2f} | {r['service_cpu_ms']:.1f} |"
+            f"| {overhead / t_diag:.2f} | {r['service_cpu_ms']:.1f} "
+            f"| {r['service_diagnose_ms']:.1f} |"
         )
 
 

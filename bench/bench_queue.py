@@ -32,12 +32,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 from fastapi.testclient import TestClient
 
 from axlewatch.settings import load_settings
-from backend.app import create_app
+from backend.app import SLOT_CACHE_S, create_app
 from backend.db import make_engine, make_session_factory, transaction
 from backend.migrate import upgrade_database
 from backend.security import create_api_key
 from backend.services.health import HealthPolicy
-from backend.services.ingestion import Limits, WindowData, ingest_window, parse_binary_window
+from backend.services.ingestion import (
+    Limits,
+    SlotCache,
+    WindowData,
+    ingest_window,
+    parse_binary_window,
+)
 from backend.services.queued import store_queued_window
 from backend.services.stream import WindowStream
 from bench.bench_ingest import (
@@ -94,12 +100,13 @@ def inline_rate(database_url: str, n: int) -> float:
     engine = make_engine(database_url)
     sessions = make_session_factory(engine)
     data = window_data(n + 8, offset_days=0)
+    slots = SlotCache(SLOT_CACHE_S)  # as in the server
     try:
         for window in data[:8]:  # warm-up (numba, caches)
-            ingest_window(sessions, window, HealthPolicy())
+            ingest_window(sessions, window, HealthPolicy(), slots)
         started = time.perf_counter()
         for window in data[8:]:
-            ingest_window(sessions, window, HealthPolicy())
+            ingest_window(sessions, window, HealthPolicy(), slots)
         return n / (time.perf_counter() - started)
     finally:
         engine.dispose()

@@ -85,7 +85,7 @@ def create_app(backend_url: str, api_key: str, admin_key: str = "") -> Dash:
         title="axlewatch",
         assets_folder=str(ASSETS),
         suppress_callback_exceptions=True,
-        update_title=None,
+        update_title="",  # keep the tab title while callbacks run
     )
     app.layout = html.Div(
         [

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import functools
 import logging
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from typing import Any
 
 import dash_bootstrap_components as dbc
@@ -35,6 +35,16 @@ def display_time(iso: str | None) -> str:
     return plot_time(iso)[:19] + " UTC"
 
 
+def data_attributes(values: Mapping[str, str]) -> dict[str, Any]:
+    """Keyword arguments setting ``data-<name>`` attributes: ``html.Div(**data_attributes(...))``.
+
+    Their names are not identifiers, so they can only be passed by ``**`` unpacking, into the
+    component's untyped ``**kwargs``; the values are ``Any`` because type checkers match an
+    unpacked ``dict[str, str]`` against every typed keyword of the component as well.
+    """
+    return {f"data-{name}": value for name, value in values.items()}
+
+
 def state_badge(state: str | None, extra: str = "") -> html.Span:
     """A pill with the state's colour, glyph and word (colour is never the only cue)."""
     style = STATE_STYLES.get(state or NO_DATA, STATE_STYLES[NO_DATA])
@@ -42,7 +52,7 @@ def state_badge(state: str | None, extra: str = "") -> html.Span:
         f"{style.glyph} {style.label}{extra}",
         className="state-badge",
         style={"backgroundColor": style.colour, "color": style.text_colour},
-        **{"data-state": state or NO_DATA},
+        **data_attributes({"state": state or NO_DATA}),
     )
 
 
@@ -56,7 +66,7 @@ def error_alert(error: BackendError) -> html.Div:
         color="danger",
         className="backend-error",
     )
-    return html.Div(alert, **{"data-error": error.kind})
+    return html.Div(alert, **data_attributes({"error": error.kind}))
 
 
 def guarded(render: Callable[..., Any]) -> Callable[..., Any]:

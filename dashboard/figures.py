@@ -164,7 +164,7 @@ def _marker_traces(markers: Sequence[dict[str, Any]], y_top: float) -> list[dict
     families: dict[str, list[dict[str, Any]]] = {}
     for marker in markers:
         families.setdefault(str(marker["name"]), []).append(marker)
-    traces = []
+    traces: list[dict[str, Any]] = []
     for name, members in families.items():
         style = MARKER_STYLES.get(name, MARKER_STYLES["shaft"])
         frequencies = [float(m["frequency_hz"]) for m in members]

@@ -195,7 +195,8 @@ class ContactParameters:
 
 @dataclass(frozen=True)
 class IrregularityParameters:
-    """Track irregularity: an FRA class, the Chinese ballastless spectrum, a CSV, or none."""
+    """Track irregularity (an FRA class, the Chinese ballastless spectrum, a CSV, or none)
+    plus the rail's short-wave roughness."""
 
     kind: Literal["none", "fra", "chinese-ballastless", "csv"] = "fra"
     fra_class: int = 6
@@ -204,6 +205,9 @@ class IrregularityParameters:
     shortest_wavelength_m: float = 1.524
     longest_wavelength_m: float = 304.8
     scale: float = 1.0  # multiplies the amplitudes (1 = the spectrum as published)
+    # short-wave rail roughness added to the vertical profile (simulator/track/roughness.py)
+    roughness: Literal["none", "iso3095-limit", "average-network"] = "iso3095-limit"
+    roughness_harmonics_per_band: int = 16
 
 
 @dataclass(frozen=True)
@@ -232,6 +236,28 @@ class SpeedProfile:
     @classmethod
     def constant(cls, speed_kmh: float) -> SpeedProfile:
         return cls((SpeedPoint(0.0, speed_kmh),))
+
+
+@dataclass(frozen=True)
+class BackgroundParameters:
+    """High-frequency structure-borne background the model does not resolve (see
+    ``simulator/background.py``): its RMS at ``reference_speed_kmh`` in the band from
+    ``low_hz`` to the sensor's bandwidth, scaled as (v/v_ref)^``speed_exponent``."""
+
+    rms_m_s2: float = 1.0  # assumed, order of measured high-speed axlebox accelerations
+    low_hz: float = 2_000.0  # above the rail model's highest mode (2.09 kHz)
+    reference_speed_kmh: float = 300.0
+    speed_exponent: float = 1.5  # rolling noise: sound power ∝ v³ (30·log10 v)
+
+    def __post_init__(self) -> None:
+        if self.rms_m_s2 < 0:
+            raise ValueError(f"background rms_m_s2 must be >= 0, got {self.rms_m_s2}")
+        if not self.low_hz > 0:
+            raise ValueError(f"background low_hz must be positive, got {self.low_hz}")
+        if not self.reference_speed_kmh > 0:
+            raise ValueError(
+                f"background reference_speed_kmh must be positive, got {self.reference_speed_kmh}"
+            )
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from typing import Any
 
 import numpy as np
 
+from simulator.background import Background
 from simulator.bearing import tapered_roller
 from simulator.bearing.defects import MAX_DEFECTS_PER_AXLEBOX, Race, RacewayDefect, pack_defects
 from simulator.equilibrium import static_equilibrium
@@ -29,13 +30,16 @@ from simulator.parameters import SpeedProfile
 from simulator.scenario import Scenario
 from simulator.sensor import anti_alias_taps, group_delay_s, time_step_s
 from simulator.track.irregularity import make_irregularity
+from simulator.track.profile import FINE_STEP_M, rail_profiles_m
+from simulator.track.roughness import make_roughness
 from simulator.transmission import coupling, gear_mesh
 from simulator.transmission.motor_torque import running_resistance_n
 from simulator.vehicle.bodies import AXLEBOX_NAMES
 
 KMH = 1 / 3.6
-IRREGULARITY_STEP_M = 0.02
+IRREGULARITY_STEP_M = FINE_STEP_M  # the grid the kernel reads the rail profiles from
 NOISE_STREAM = 7  # the sensor noise's seed is (scenario seed, this)
+BACKGROUND_STREAM = 11  # the high-frequency background's seed is (scenario seed, this)
 IRREGULARITY_MARGIN_M = 15.0  # beyond the outer wheelsets (±10 m) and their motion
 
 
@@ -154,7 +158,18 @@ class Simulation:
         self._taps = anti_alias_taps(scenario.sensor)
         self._delay_s = group_delay_s(scenario.sensor)
         self._irregularity = make_irregularity(scenario.irregularity, scenario.seed)
+        self._roughness = make_roughness(
+            scenario.irregularity.roughness,
+            scenario.irregularity.roughness_harmonics_per_band,
+            scenario.seed,
+        )
         self._noise = np.random.default_rng(np.random.SeedSequence([scenario.seed, NOISE_STREAM]))
+        self._background = Background(
+            scenario.background,
+            scenario.sensor,
+            3 * N_WHEELS,
+            np.random.default_rng(np.random.SeedSequence([scenario.seed, BACKGROUND_STREAM])),
+        )
         self._scratch = make_scratch(self.assembled.model)
         self._profile = _profile_arrays(scenario.speed, 0.0, 0.0)
         self._counters = np.zeros(4, dtype=np.int64)
@@ -190,7 +205,7 @@ class Simulation:
     def _grid_for(self, x_start_m: float, x_end_m: float) -> None:
         x0 = x_start_m - IRREGULARITY_MARGIN_M
         n = math.ceil((x_end_m - x0 + IRREGULARITY_MARGIN_M) / IRREGULARITY_STEP_M) + 4
-        self._irr = np.ascontiguousarray(self._irregularity.rails_m(x0, IRREGULARITY_STEP_M, n))
+        self._irr = rail_profiles_m(self._irregularity, self._roughness, x0, n)
         self._irr_x0 = x0
 
     def _evaluate_initial_acceleration(self) -> None:
@@ -292,6 +307,8 @@ class Simulation:
         noise = self.scenario.sensor.noise_rms_m_s2
         if noise > 0:
             channels[: 3 * n] += self._noise.normal(0.0, noise, (3 * n, n_out))
+        if self.scenario.background.rms_m_s2 > 0:
+            channels[: 3 * n] += self._background.samples_m_s2(speed / KMH)
         return Window(
             t0_s=t_start + self.decimation * self.dt_s - self._delay_s,
             fs_hz=self.fs_hz,

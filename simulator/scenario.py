@@ -23,6 +23,7 @@ import tomli_w
 from simulator.bearing.defects import Race, RacewayDefect
 from simulator.bearing.geometry import TaperedRollerBearing
 from simulator.parameters import (
+    BackgroundParameters,
     ContactParameters,
     IrregularityParameters,
     SensorParameters,
@@ -45,6 +46,7 @@ class Scenario:
     irregularity: IrregularityParameters = field(default_factory=IrregularityParameters)
     speed: SpeedProfile = field(default_factory=SpeedProfile)
     sensor: SensorParameters = field(default_factory=SensorParameters)
+    background: BackgroundParameters = field(default_factory=BackgroundParameters)
     duration_s: float | None = None  # None: unbounded
     seed: int = 1
     defects: dict[str, tuple[RacewayDefect, ...]] = field(default_factory=dict)
@@ -70,7 +72,7 @@ def _from_dict(cls: type, data: Any, where: str) -> Any:
     kwargs = {}
     for key, value in data.items():
         hint = hints[key]
-        if dataclasses.is_dataclass(hint):
+        if isinstance(hint, type) and dataclasses.is_dataclass(hint):
             kwargs[key] = _from_dict(hint, value, f"{where}.{key}")
         elif typing.get_origin(hint) is tuple and isinstance(value, list):
             kwargs[key] = tuple(value)
@@ -130,7 +132,7 @@ def scenario_to_dict(scenario: Scenario) -> dict[str, Any]:
                 for name, items in value.items()
                 for d in items
             ]
-        elif dataclasses.is_dataclass(value):
+        elif dataclasses.is_dataclass(value) and not isinstance(value, type):
             out[f.name] = dataclasses.asdict(value)
         elif value is not None:
             out[f.name] = value

@@ -27,6 +27,7 @@ import scipy.stats
 from simulator.modes import modal_analysis, zhai_stability_limit
 from simulator.parameters import (
     GRAVITY_M_S2,
+    BackgroundParameters,
     IrregularityParameters,
     SensorParameters,
     SpeedProfile,
@@ -242,6 +243,7 @@ def healthy(out: Path, seconds: float) -> dict[str, Any]:
 
 
 DEFECT_WIDTHS_M = (0.4e-3, 0.6e-3, 1.0e-3)
+BEARING_BAND_HZ = (2_000.0, 10_000.0)  # above the track-excited content, below the sensor's edge
 PAPER_INNER_RMS_M_S2 = (23.34, 24.9, 25.08, 26.37)  # healthy, inner 0.4, 0.6, 1 mm
 ENVELOPE_BAND_HZ = (2000.0, 8000.0)
 
@@ -264,7 +266,7 @@ def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
     from simulator.bearing.geometry import bpfi_hz, bpfo_hz
 
     base = load_scenario("healthy-300kmh-fra6")
-    cases = {"healthy": {}}
+    cases: dict[str, dict[str, tuple[RacewayDefect, ...]]] = {"healthy": {}}
     for race in (Race.INNER, Race.OUTER):
         for width in DEFECT_WIDTHS_M:
             name = f"{race.name.lower()} {width * 1e3:.1f} mm"
@@ -272,6 +274,9 @@ def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
     signals: dict[str, np.ndarray] = {}
     table: dict[str, Any] = {}
     catalogue = get_bearing("axlebox-trb-130x240")
+    bearing_band = scipy.signal.butter(
+        4, BEARING_BAND_HZ, "bandpass", fs=base.sensor.sample_rate_hz, output="sos"
+    )
     for name, defects in cases.items():
         sim = Simulation(dataclasses.replace(base, defects=defects))
         sim.advance(0.1)
@@ -285,7 +290,12 @@ def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
         ]
         table[name] = {
             "rms": _rms(accel[:4]).round(2).tolist(),
-            "kurtosis": scipy.stats.kurtosis(accel[:4], axis=1, fisher=False).round(2).tolist(),
+            "kurtosis": scipy.stats.kurtosis(accel[:4], axis=1, fisher=False).round(3).tolist(),
+            "band_kurtosis": scipy.stats.kurtosis(
+                scipy.signal.sosfiltfilt(bearing_band, accel[:4], axis=1), axis=1, fisher=False
+            )
+            .round(3)
+            .tolist(),
             "detection_w1l": verdicts,
             "shaft_hz": shaft_hz,
         }
@@ -321,13 +331,13 @@ def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
     fig.savefig(out / "validation_bearing_envelope_spectra.png", dpi=110)
     plt.close(fig)
     z_gear = base.vehicle.transmission.gears.gear_teeth
-    f, p = scipy.signal.welch(signals["healthy"][0], fs=fs, nperseg=16384)
+    f, p = scipy.signal.welch(signals["healthy"][1], fs=fs, nperseg=16384)  # W1-R: gear side
     fig, ax = plt.subplots(figsize=(9, 3.5))
     keep = (f > 1500) & (f < 3200)
     ax.semilogy(f[keep], p[keep], lw=0.6)
     ax.axvline(z_gear * fr, color="r", ls=":", lw=0.8)
     ax.set(xlabel="frequency (Hz)", ylabel="PSD ((m/s²)²/Hz)")
-    ax.set_title(f"W1-L healthy: gear mesh line at z_gear·fr = {z_gear}·{fr:.2f} Hz (dotted)")
+    ax.set_title(f"W1-R healthy: gear mesh line at z_gear·fr = {z_gear}·{fr:.2f} Hz (dotted)")
     fig.tight_layout()
     fig.savefig(out / "validation_gear_mesh.png", dpi=110)
     plt.close(fig)
@@ -343,12 +353,14 @@ def bearings_in_the_car(out: Path, seconds: float) -> dict[str, Any]:
 
 
 def defect_convergence(seconds: float = 0.3) -> dict[str, Any]:
-    """W1-L RMS and kurtosis with a 1 mm outer defect at Δt and Δt/2 (no sensor noise)."""
-    results = {}
+    """W1-L RMS and kurtosis with a 1 mm outer defect at Δt and Δt/2 (no sensor noise, no
+    background: only what the integration computes)."""
+    results: dict[str, Any] = {}
     for steps in (4, 8):
         scenario = dataclasses.replace(
             load_scenario("outer-1mm-300kmh-fra6"),
             sensor=SensorParameters(steps_per_sample=steps, noise_rms_m_s2=0.0),
+            background=BackgroundParameters(rms_m_s2=0.0),
         )
         x = Simulation(scenario).advance(seconds).accel_vertical[0]
         results[f"steps_{steps}"] = {

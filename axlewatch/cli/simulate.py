@@ -115,7 +115,7 @@ def run(args: argparse.Namespace, settings: Settings) -> int:
         "truth_json": np.array(json.dumps(windows[-1].truth)),
     }
     args.out.parent.mkdir(parents=True, exist_ok=True)
-    np.savez_compressed(args.out, **data)
+    np.savez_compressed(args.out, allow_pickle=False, **data)
     log.info("wrote %s (%d samples per channel)", args.out, data["time_s"].size)
     if args.plot:
         png = args.out.with_suffix(".png")

@@ -201,6 +201,19 @@ def end_taper(n: int) -> np.ndarray:
     return taper
 
 
+def band_passed_interior(tapered: np.ndarray, k1: int, k2: int, n: int) -> np.ndarray:
+    """The band-passed window over the flat middle of ``end_taper`` (75 % of the samples).
+
+    An FFT band-pass treats the window as periodic: where its ends do not meet (a 34 Hz
+    wheelset bounce of 25 m/s² rarely ends where it began) the wrap-around is a step whose
+    high-frequency content rings in the band, and in a quiet band it dominates the peak and
+    the kurtosis (a sine plus white noise read a band kurtosis of 822). Band-passing the
+    tapered window removes the step; in its flat middle the tapered window is the window.
+    """
+    edge = math.ceil(0.5 * TAPER_FRACTION * n)
+    return band_pass(tapered, k1, k2, n)[edge : n - edge]
+
+
 def highest_tested_hz(orders: FaultOrders, shaft_hz: float, n_harmonics: int) -> float:
     """Highest frequency the BPFO/BPFI tests look at: last BPFI harmonic plus a shaft sideband."""
     return n_harmonics * max(orders.bpfo, orders.bpfi + 1 / n_harmonics) * shaft_hz
@@ -232,10 +245,11 @@ def diagnose(
     duration = n / fs
     signal = signal - mean
     spectrum = sfft.rfft(signal)
+    tapered = sfft.rfft(signal * end_taper(n))
     f_top = highest_tested_hz(orders, shaft_hz, config.n_harmonics)
     if config.prewhiten:
         searched = band_bins(config.band_hz or wide_band_hz(f_top, fs), n, fs)
-        envelope_input = whiten(sfft.rfft(signal * end_taper(n)), *searched)
+        envelope_input = whiten(tapered, *searched)
     else:
         envelope_input = spectrum
 
@@ -263,7 +277,7 @@ def diagnose(
     status, fault, confidence = _decide(indicators)
 
     features = time_features(signal)
-    features.update(time_features(band_pass(spectrum, k1, k2, n), prefix="band_"))
+    features.update(time_features(band_passed_interior(tapered, k1, k2, n), prefix="band_"))
 
     magnitude = np.abs(spectrum)
     kept = peak_bins(magnitude, config.spectrum_points)

@@ -28,15 +28,17 @@ import scipy.fft as sfft
 
 def whiten(spectrum: np.ndarray, k1: int, k2: int) -> np.ndarray:
     """Cepstrum pre-whitening X / |X| of bins [k1, k2) of a one-sided spectrum, in single
-    precision (unit magnitudes need no more); the other bins, and zero bins, are zero.
+    precision throughout (the bins are rounded to complex64 first; unit magnitudes need no
+    more); the other bins, and zero bins, are zero.
 
     Only the bins the envelope path reads are whitened (the demodulation band, or every
     band the kurtogram may choose)."""
-    part = spectrum[k1:k2]
+    out = np.zeros(spectrum.size, dtype=np.complex64)
+    part = out[k1:k2]
+    part[...] = spectrum[k1:k2]
     scale = np.abs(part)
     np.divide(1.0, scale, out=scale, where=scale > 0)
-    out = np.zeros(spectrum.size, dtype=np.complex64)
-    np.multiply(part, scale, out=out[k1:k2])
+    part *= scale
     return out
 
 
@@ -44,8 +46,8 @@ def band_bins(band_hz: tuple[float, float], n_samples: int, fs: float) -> tuple[
     """Bin range [k1, k2) of an ``n_samples``-point rfft covering ``band_hz`` (Hz), DC excluded."""
     df = fs / n_samples
     top = n_samples // 2
-    k1 = max(1, int(np.ceil(band_hz[0] / df)))
-    k2 = min(top, int(np.floor(band_hz[1] / df)) + 1)
+    k1 = max(1, math.ceil(band_hz[0] / df))
+    k2 = min(top, math.floor(band_hz[1] / df) + 1)
     return k1, max(k2, k1 + 1)
 
 

@@ -18,12 +18,12 @@ def time_features(x: np.ndarray, prefix: str = "") -> dict[str, float]:
     """
     # einsum, not np.dot: no BLAS threads that stall on a busy machine
     x = np.asarray(x, dtype=float)
-    hi = float(x.max())
-    lo = float(x.min())
+    hi = float(np.maximum.reduce(x))
+    lo = float(np.minimum.reduce(x))
     mean = float(np.add.reduce(x)) / x.size
     c = x - mean
     c2 = c * c
-    m2 = float(c2.sum()) / x.size
+    m2 = float(np.add.reduce(c2)) / x.size
     rms = math.sqrt(m2 + mean * mean)
     if m2 > 0:
         m3 = float(np.einsum("i,i->", c2, c)) / x.size

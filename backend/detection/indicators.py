@@ -31,8 +31,10 @@ probability at most alpha. ``margin`` = score / threshold.
 
 Everything is vectorised over the B candidate bands, the C candidate combs and the J lines
 of all families at once (arrays (B, C, J)), so trying many bands and combs costs a few
-array operations, not a loop; the index tables of the lines, which depend only on the
-families' harmonics and sidebands, are cached.
+array operations, not a loop. What does not depend on the spectrum is cached: the index
+tables of the lines (per families' harmonics and sidebands) and the layout of the combs in
+SES bins, their floor neighbourhoods and shaft-harmonic and competitor tests (per families,
+shaft rate, bin step, slip and SES length, so consecutive windows at one speed share it).
 
 A line that something else explains is no evidence of a defect: a line within two bins of a
 shaft harmonic k * f_shaft (unbalance, misalignment and looseness modulate at those), or of a
@@ -47,7 +49,6 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.lib.stride_tricks import as_strided
 from scipy.special import gammaincc
 
 from backend.detection.envelope import EnvelopeSpectra
@@ -119,9 +120,10 @@ class LineTable:
     """Index arrays of the J lines of some families, family after family (read-only).
 
     ``family[j]``, ``harmonic[j]`` and ``sideband[j]`` describe line j; ``partner[j]`` is the
-    column of the mirror sideband (h, -s) (j itself for s = 0); ``member`` (J, F) is 1 where
-    line j belongs to family f, ``counts`` the same with 1/2 for a member of a sideband pair
-    (a pair counts as one line), so ``x @ member`` sums x over each family's lines.
+    column of the mirror sideband (h, -s) (j itself for s = 0); ``fisher_weights`` (J, F) is
+    -2 where line j belongs to family f (0 elsewhere), so ``ln_p @ fisher_weights`` is each
+    family's Fisher sum -2 sum ln p; ``counts`` is 1 where line j belongs to family f, 1/2 for
+    a member of a sideband pair (a pair counts as one line), so ``x @ counts`` counts lines.
     """
 
     lines: tuple[tuple[str, int, int], ...]
@@ -129,7 +131,7 @@ class LineTable:
     harmonic: np.ndarray
     sideband: np.ndarray
     partner: np.ndarray
-    member: np.ndarray
+    fisher_weights: np.ndarray
     counts: np.ndarray
 
 
@@ -154,11 +156,11 @@ def line_table(layout: tuple[tuple[str, tuple[int, ...], tuple[int, ...]], ...])
         harmonic=np.array([line[1] for line in lines], dtype=float),
         sideband=np.array([line[2] for line in lines], dtype=float),
         partner=partner,
-        member=member,
+        fisher_weights=-2.0 * member,
         counts=member * weight[:, None],
     )
     _read_only(table.family, table.harmonic, table.sideband, table.partner)
-    _read_only(table.member, table.counts)
+    _read_only(table.fisher_weights, table.counts)
     return table
 
 
@@ -179,12 +181,15 @@ def log_tail_median_ratio(s: np.ndarray, n: int) -> np.ndarray:
     """
     k = (n + 1) // 2
     hi, lo = n + 0.5, n - k + 0.5
-    return (
-        hi * math.log(hi)
-        - lo * math.log(lo)
-        - (hi + s) * np.log(hi + s)
-        + (lo + s) * np.log(lo + s)
-    )
+    upper = s + hi
+    lower = s + lo
+    out = np.log(lower)
+    out *= lower
+    term = np.log(upper)
+    term *= upper
+    out -= term
+    out += hi * math.log(hi) - lo * math.log(lo)
+    return out
 
 
 def log_chi2_sf_even(x: np.ndarray, j: np.ndarray) -> np.ndarray:
@@ -193,12 +198,11 @@ def log_chi2_sf_even(x: np.ndarray, j: np.ndarray) -> np.ndarray:
     underflows (below 1e-300: very strong evidence), the exact series
     P = exp(-x/2) sum_{i<j} (x/2)^i / i!, summed in the log domain."""
     half = np.asarray(x, dtype=float) / 2
-    j = np.broadcast_to(j, half.shape)
     q = gammaincc(j, half)
     out = np.log(np.maximum(q, 1e-300))
     small = q < 1e-300
     if small.any():
-        out[small] = _log_poisson_series(half[small], j[small])
+        out[small] = _log_poisson_series(half[small], np.broadcast_to(j, half.shape)[small])
     return out
 
 
@@ -215,48 +219,27 @@ def _log_poisson_series(half: np.ndarray, j: np.ndarray) -> np.ndarray:
 
 def _log_tail_of_two(log_p: np.ndarray) -> np.ndarray:
     """ln P(max of two bins above) = ln(1 - (1 - p)^2) = ln p + ln(2 - p), from ln p."""
-    return log_p + np.log(2.0 - np.exp(log_p))
+    out = np.exp(log_p)
+    np.subtract(2.0, out, out=out)
+    np.log(out, out=out)
+    out += log_p
+    return out
 
 
-def _floors(
-    power: np.ndarray, lengths: np.ndarray, centre_bins: np.ndarray, half_bins: np.ndarray
-) -> tuple[np.ndarray, int, np.ndarray]:
-    """(B, J) median floors, neighbourhood size n and validity of lines at ``centre_bins``.
-
-    Every line gets the 2R + 1 bins around it, R = max(20, 4 * the widest tolerance), the
-    window shifted where needed to stay clear of DC and of the end of that band's SES.
-    """
-    reach = max(MIN_NEIGHBOURS, 4 * math.ceil(float(half_bins.max(initial=0.0))))
-    size = 2 * reach + 1
-    n_bands = power.shape[0]
-    valid = (centre_bins - half_bins >= 1) & (centre_bins + half_bins + 1 < lengths[:, None])
-    valid &= (lengths > size + 1)[:, None]
-    if power.shape[1] <= size:
-        return np.ones((n_bands, centre_bins.size)), size, valid & False
-    last = np.maximum(lengths - size, 1)[:, None]
-    start = np.minimum(np.maximum(np.rint(centre_bins).astype(int) - reach, 1), last)
-    # row b, start s of this view is power[b, s : s + size]
-    windows = as_strided(
-        power,
-        (n_bands, power.shape[1] - size + 1, size),
-        (power.strides[0], power.strides[1], power.strides[1]),
-        writeable=False,
-    )
-    # a full sort of these short rows is faster than np.partition, and gives the same median
-    floors = np.sort(windows[np.arange(n_bands)[:, None], start], axis=2)[:, :, reach]
-    return np.where(valid, np.maximum(floors, 1e-300), 1.0), size, valid
-
-
-@dataclass(frozen=True)
-class CombScan:
-    """Per-line evidence of every candidate comb in every band, for several families.
+@dataclass(frozen=True, eq=False)
+class CombLayout:
+    """Where the lines of every candidate comb fall in the SES: everything of ``scan`` that
+    does not depend on the spectrum, for one set of families, shaft rate, SES bin step, slip
+    and SES length (read-only arrays, cached by ``comb_layout``).
 
     Candidate c puts the fundamental of family F at ``F.fault_hz * relative[c]``; column j is
-    line ``table.lines[j]`` = (family name, harmonic, sideband). ``positions`` (C, J) are the
-    lines in SES bins, ``lower`` (C, J) the lower of the two bins each line reads; ``ratio``
-    (B, C, J) the larger bin over the floor, ``line_log_p`` its ln p-value, ``log_p`` the
-    same with a sideband pair's members both set to the weaker one; ``valid`` (B, J) the
-    lines inside each band's SES (both members of a pair).
+    line ``table.lines[j]`` = (family name, harmonic, sideband). ``nominal_hz`` (J) are the
+    kinematic lines; ``low_ok`` (J) marks the lines whose tolerance stays clear of DC and
+    ``high_bin`` (J) is the bin their tolerance must stay below (compared with each band's
+    SES length); ``start`` (J) is the first bin of each line's floor neighbourhood of
+    2 ``reach`` + 1 bins, before it is shifted to fit a band's SES. ``positions`` (C, J) are
+    the lines in SES bins, ``lower`` and ``upper`` = ``lower`` + 1 (C, J) the two bins each
+    line reads and ``near_shaft`` (C, J) the lines within ``SHARED_BINS`` of a shaft harmonic.
     """
 
     families: tuple[LineFamily, ...]
@@ -264,26 +247,137 @@ class CombScan:
     shaft_hz: float
     step_hz: float
     relative: np.ndarray
-    power: np.ndarray
+    nominal_hz: np.ndarray
+    low_ok: np.ndarray
+    high_bin: np.ndarray
+    reach: int
+    start: np.ndarray
     positions: np.ndarray
     lower: np.ndarray
+    upper: np.ndarray
+    near_shaft: np.ndarray
+
+
+@functools.lru_cache(maxsize=64)
+def comb_layout(
+    families: tuple[LineFamily, ...], shaft_hz: float, step: float, slip: float, n_bins: int
+) -> CombLayout:
+    """The ``CombLayout`` of ``families`` in an SES of ``n_bins`` bins of ``step`` Hz, cached.
+
+    The floor neighbourhood has R = max(20, 4 * the widest tolerance slip * h * f_d + 1 / T)
+    bins on each side of a nominal line; the comb grid steps by 1 / (T * H)."""
+    table = line_table(tuple((f.name, f.harmonics, f.sidebands) for f in families))
+    hf = table.harmonic * np.array([f.fault_hz for f in families])[table.family]
+    shift = table.sideband * shaft_hz
+    nominal = hf + shift
+    centre = nominal / step
+    half = (slip * hf + step) / step
+    reach = max(MIN_NEIGHBOURS, 4 * math.ceil(float(half.max(initial=0.0))))
+    relative = comb_grid(2 * math.ceil(slip * float(hf.max()) / step) + 1, slip)
+    positions = (relative[:, None] * hf + shift) / step
+    lower = np.minimum(np.maximum(positions.astype(int), 0), n_bins - 2)
+    shaft_bins = shaft_hz / step
+    near_shaft = np.abs(positions - shaft_bins * np.rint(positions / shaft_bins)) <= SHARED_BINS
+    layout = CombLayout(
+        families=families,
+        table=table,
+        shaft_hz=shaft_hz,
+        step_hz=step,
+        relative=relative,
+        nominal_hz=nominal,
+        low_ok=centre - half >= 1,
+        high_bin=centre + half + 1,
+        reach=reach,
+        start=np.maximum(np.rint(centre).astype(int) - reach, 1),
+        positions=positions,
+        lower=lower,
+        upper=lower + 1,
+        near_shaft=near_shaft,
+    )
+    _read_only(nominal, layout.low_ok, layout.high_bin, layout.start, positions, lower)
+    _read_only(layout.upper, near_shaft)
+    return layout
+
+
+@dataclass(frozen=True, eq=False)
+class BandLines:
+    """Which lines of a ``CombLayout`` each band's SES holds, and where their floors are
+    read (read-only, cached by ``band_lines``): ``valid`` (B, J) the lines inside each band's
+    SES, ``valid_pairs`` (B, J) the same for both members of a sideband pair, ``floor_index``
+    (B, J, n) the flat indices into the (B, bins) SES power of the n = 2R + 1 bins around
+    each line, the window shifted where needed to stay clear of DC and of the end of that
+    band's SES; ``plain_counted`` (B, C, J) and ``plain_lines`` (B, C, F) the lines a comb
+    counts before any competitor is known (``counted_lines`` of the valid lines not near a
+    shaft harmonic)."""
+
+    valid: np.ndarray
+    valid_pairs: np.ndarray
+    floor_index: np.ndarray
+    plain_counted: np.ndarray
+    plain_lines: np.ndarray
+
+
+def counted_lines(counted: np.ndarray, table: LineTable) -> tuple[np.ndarray, np.ndarray]:
+    """``counted`` (B, C, J) with a sideband pair's members counted only where both are,
+    and the number of lines each comb counts in each family (B, C, F), a pair once."""
+    counted = counted & counted.take(table.partner, axis=2)
+    return counted, np.rint(counted @ table.counts)
+
+
+@functools.lru_cache(maxsize=64)
+def band_lines(layout: CombLayout, lengths: tuple[int, ...], n_bins: int) -> BandLines:
+    """The ``BandLines`` of bands whose SES have ``lengths`` valid bins (of ``n_bins``)."""
+    size = 2 * layout.reach + 1
+    ends = np.array(lengths)
+    valid = layout.low_ok & (layout.high_bin < ends[:, None])
+    valid &= (ends > size + 1)[:, None]
+    if n_bins <= size:
+        valid &= False
+    offset = np.arange(ends.size) * n_bins  # flat index of power[b, 0]
+    last = np.maximum(ends - size, 1) + offset
+    start = np.minimum(layout.start + offset[:, None], last[:, None])
+    # clipped to the array only where no line is valid (too short an SES)
+    index = np.minimum(start[:, :, None] + np.arange(size), ends.size * n_bins - 1)
+    valid_pairs = valid & valid[:, layout.table.partner]
+    plain_counted, plain_lines = counted_lines(
+        valid_pairs[:, None, :] & ~layout.near_shaft, layout.table
+    )
+    lines = BandLines(
+        valid=valid,
+        valid_pairs=valid_pairs,
+        floor_index=index,
+        plain_counted=plain_counted,
+        plain_lines=plain_lines,
+    )
+    _read_only(valid, valid_pairs, index, plain_counted, plain_lines)
+    return lines
+
+
+@dataclass(frozen=True)
+class CombScan:
+    """Per-line evidence of every candidate comb of ``layout`` in every band of ``power``.
+
+    ``ratio`` (B, C, J) is the larger of the two bins of a line over its floor,
+    ``line_log_p`` its ln p-value, ``log_p`` the same with a sideband pair's members both set
+    to the weaker one; ``bands`` says which lines each band's SES holds.
+    """
+
+    layout: CombLayout
+    bands: BandLines
+    power: np.ndarray
     ratio: np.ndarray
     log_p: np.ndarray
     line_log_p: np.ndarray
-    valid: np.ndarray
-    nominal_hz: np.ndarray
 
-    def best_combs(self, counted: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """Best comb of each family in each band over its ``counted`` (B, C, J) lines, and
-        its ln Fisher p-value, both (B, F). A sideband pair counts once (each member half).
+    def best_combs(self, counted: np.ndarray, n_lines: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Best comb of each family in each band over its ``counted`` (B, C, J) lines,
+        ``n_lines`` (B, C, F) of them (both from ``counted_lines``), and its ln Fisher
+        p-value, both (B, F).
 
         A comb's p-value falls with its Fisher sum T and rises with its number of lines J, so
         only the largest T for each J can win: the chi-square tail is evaluated for those.
         """
-        t = self.table
-        counted = counted & counted[..., t.partner]
-        n_lines = np.rint(counted @ t.counts)
-        fisher = np.where(counted, self.log_p, 0.0) @ (-2.0 * t.member)
+        fisher = np.where(counted, self.log_p, 0.0) @ self.layout.table.fisher_weights
         js = np.arange(1, max(int(n_lines.max()), 1) + 1)
         per_j = np.where(n_lines[..., None] == js, fisher[..., None], -1.0).max(axis=1)
         log_p = np.where(per_j >= 0, log_chi2_sf_even(np.maximum(per_j, 0.0), js), 0.0)
@@ -296,33 +390,24 @@ def scan(
     ses: EnvelopeSpectra, families: list[LineFamily], shaft_hz: float, slip: float
 ) -> CombScan:
     """Evidence of every line of every candidate comb in every band (module docstring)."""
-    table = line_table(tuple((f.name, f.harmonics, f.sidebands) for f in families))
-    step = float(ses.frequency_hz[1])
     power = ses.power
-    hf = table.harmonic * np.array([f.fault_hz for f in families])[table.family]
-    shift = table.sideband * shaft_hz
-    nominal = hf + shift
-    floors, n_floor, valid = _floors(power, ses.lengths, nominal / step, (slip * hf + step) / step)
-    relative = comb_grid(2 * math.ceil(slip * float(hf.max()) / step) + 1, slip)
-    positions = (relative[:, None] * hf + shift) / step
-    lower = np.minimum(np.maximum(positions.astype(int), 0), power.shape[1] - 2)
-    peak = np.maximum(power[:, lower], power[:, lower + 1])
-    ratio = np.divide(peak, floors[:, None, :], out=np.zeros_like(peak), where=valid[:, None, :])
-    log_p = _log_tail_of_two(log_tail_median_ratio(ratio, n_floor))
+    step = float(ses.frequency_hz[1])
+    layout = comb_layout(tuple(families), shaft_hz, step, slip, power.shape[1])
+    bands = band_lines(layout, tuple(ses.lengths.tolist()), power.shape[1])
+    # a full sort of these short rows is faster than np.partition, and gives the same median
+    floors = np.sort(np.take(power, bands.floor_index), axis=2)[:, :, layout.reach]
+    floors = np.where(bands.valid, np.maximum(floors, 1e-300), 1.0)
+    peak = np.maximum(power[:, layout.lower], power[:, layout.upper])
+    valid = bands.valid[:, None, :]
+    ratio = np.divide(peak, floors[:, None, :], out=np.zeros_like(peak), where=valid)
+    log_p = _log_tail_of_two(log_tail_median_ratio(ratio, 2 * layout.reach + 1))
     return CombScan(
-        families=tuple(families),
-        table=table,
-        shaft_hz=shaft_hz,
-        step_hz=step,
-        relative=relative,
+        layout=layout,
+        bands=bands,
         power=power,
-        positions=positions,
-        lower=lower,
         ratio=ratio,
-        log_p=np.maximum(log_p, log_p[..., table.partner]),
+        log_p=np.maximum(log_p, log_p.take(layout.table.partner, axis=2)),
         line_log_p=log_p,
-        valid=valid & valid[:, table.partner],
-        nominal_hz=nominal,
     )
 
 
@@ -337,6 +422,19 @@ class Evaluation:
     n_combs: int
 
 
+@dataclass(frozen=True, eq=False)
+class RivalLines:
+    """The lines a competitor's comb may explain: ``cols`` (K) the columns of the families
+    that have a competitor, ``rival`` (K) the competitor's family index, ``rival_hz`` (K) its
+    defect frequency and ``shifted`` (3, 1, C, K) the positions of those lines (SES bins)
+    minus -1, 0 and +1 shaft rates (read-only, cached by ``rival_lines``)."""
+
+    cols: np.ndarray
+    rival: np.ndarray
+    rival_hz: np.ndarray
+    shifted: np.ndarray
+
+
 @functools.lru_cache(maxsize=16)
 def _rival_columns(
     table: LineTable, names: tuple[str, ...], competitors: tuple[tuple[str, str], ...]
@@ -346,33 +444,52 @@ def _rival_columns(
     rivals = [
         np.full(c.size, names.index(rival)) for c, (_, rival) in zip(cols, competitors, strict=True)
     ]
-    return np.concatenate(cols), np.concatenate(rivals)
+    columns, rival = np.concatenate(cols), np.concatenate(rivals)
+    _read_only(columns, rival)
+    return columns, rival
+
+
+@functools.lru_cache(maxsize=64)
+def rival_lines(layout: CombLayout, competitors: tuple[tuple[str, str], ...]) -> RivalLines:
+    """The ``RivalLines`` of ``layout`` for ``competitors`` ((family, competitor) names)."""
+    names = tuple(f.name for f in layout.families)
+    columns, rival = _rival_columns(layout.table, names, competitors)
+    shaft_bins = layout.shaft_hz / layout.step_hz
+    # (3, B, C, K): the sideband shift on the leading axis, where numpy reduces fast
+    shifted = (
+        layout.positions[None, None, :, columns]
+        - (SIDEBAND_SHIFTS * shaft_bins)[:, None, None, None]
+    )
+    rival_hz = np.array([f.fault_hz for f in layout.families])[rival]
+    lines = RivalLines(cols=columns, rival=rival, rival_hz=rival_hz, shifted=shifted)
+    _read_only(lines.rival_hz, lines.shifted)
+    return lines
 
 
 def evaluate(evidence: CombScan, competitors: dict[str, str]) -> Evaluation:
     """Best comb of each family in each band; a family named in ``competitors`` loses the
     lines near its competitor's best comb, and every family the lines near shaft harmonics.
 
-    A line is near a comb of fundamental g when within ``SHARED_BINS`` of some
-    k * g + s * f_shaft, k >= 1, s in -1..1.
+    A line is near a comb of fundamental g when within ``SHARED_BINS`` + k * g * slip / 2 of
+    some k * g + s * f_shaft, k >= 1, s in -1..1: the lines of a real defect are smeared by
+    the slip wandering within the window (by up to half the slip tolerance), and the more
+    so the higher the harmonic, so a strong rival's higher harmonics (beyond those tested)
+    are not taken for this family's lines.
     """
-    step = evidence.step_hz
-    shaft_bins = evidence.shaft_hz / step
-    positions = evidence.positions
-    near_shaft = np.abs(positions - shaft_bins * np.rint(positions / shaft_bins)) <= SHARED_BINS
-    shared = np.broadcast_to(near_shaft, evidence.log_p.shape).copy()
-    valid = evidence.valid[:, None, :]
-    best_plain, _ = evidence.best_combs(valid & ~shared)
-    names = tuple(f.name for f in evidence.families)
-    cols, rivals = _rival_columns(evidence.table, names, tuple(competitors.items()))
-    fault_hz = np.array([f.fault_hz for f in evidence.families])
-    g = (fault_hz[rivals] * evidence.relative[best_plain[:, rivals]] / step)[:, None, :]
-    # (3, B, C, K): the sideband shift on the leading axis, where numpy reduces fast
-    shifted = positions[None, None, :, cols] - (SIDEBAND_SHIFTS * shaft_bins)[:, None, None, None]
-    k = np.maximum(np.rint(shifted / g), 1)
-    shared[:, :, cols] |= np.abs(shifted - k * g).min(axis=0) <= SHARED_BINS
-    best, log_p = evidence.best_combs(valid & ~shared)
-    return Evaluation(best=best, log_p=log_p, shared=shared, n_combs=evidence.relative.size)
+    layout, bands = evidence.layout, evidence.bands
+    best_plain, _ = evidence.best_combs(bands.plain_counted, bands.plain_lines)
+    shared = np.empty(evidence.log_p.shape, dtype=bool)
+    shared[...] = layout.near_shaft
+    rivals = rival_lines(layout, tuple(competitors.items()))
+    g = rivals.rival_hz * layout.relative[best_plain[:, rivals.rival]] / layout.step_hz
+    g = g[:, None, :]
+    k = np.maximum(np.rint(rivals.shifted / g), 1)
+    spread = 0.5 * (float(layout.relative[-1]) - 1.0)
+    tolerance = SHARED_BINS + k * g * spread
+    shared[:, :, rivals.cols] |= (np.abs(rivals.shifted - k * g) - tolerance).min(axis=0) <= 0
+    counted = bands.valid_pairs[:, None, :] & ~shared
+    best, log_p = evidence.best_combs(*counted_lines(counted, layout.table))
+    return Evaluation(best=best, log_p=log_p, shared=shared, n_combs=layout.relative.size)
 
 
 def build_indicators(
@@ -388,31 +505,32 @@ def build_indicators(
     corrections = n_tests * evaluation.n_combs
     threshold = math.log10(corrections / alpha)
     warning = math.log10(corrections / alpha_warning)
-    t = evidence.table
+    layout = evidence.layout
+    t = layout.table
     comb = evaluation.best[band]
     # every line of the band read at its own family's best comb
     at = (comb[t.family], np.arange(t.family.size))
-    lower = evidence.lower[at]
+    lower = layout.lower[at]
     power = evidence.power[band]
-    found = ((lower + (power[lower + 1] > power[lower])) * evidence.step_hz).tolist()
+    found = ((lower + (power[lower + 1] > power[lower])) * layout.step_hz).tolist()
     ratio = evidence.ratio[band][at].tolist()
     p_value = np.exp(evidence.line_log_p[band][at]).tolist()
     shared = evaluation.shared[band][at].tolist()
-    valid = evidence.valid[band].tolist()
-    nominal = evidence.nominal_hz.tolist()
-    peaks: list[list[HarmonicPeak]] = [[] for _ in evidence.families]
+    valid = evidence.bands.valid_pairs[band].tolist()
+    nominal = layout.nominal_hz.tolist()
+    peaks: list[list[HarmonicPeak]] = [[] for _ in layout.families]
     for j, (_, h, s) in enumerate(t.lines):
         if valid[j]:
             peaks[t.family[j]].append(
                 HarmonicPeak(h, s, nominal[j], found[j], ratio[j], p_value[j], shared[j])
             )
     out = {}
-    for f, family in enumerate(evidence.families):
+    for f, family in enumerate(layout.families):
         score = -float(evaluation.log_p[band, f]) / math.log(10)
         out[family.name] = Indicator(
             name=family.name,
             frequency_hz=family.fault_hz,
-            fundamental_hz=family.fault_hz * float(evidence.relative[comb[f]]),
+            fundamental_hz=family.fault_hz * float(layout.relative[comb[f]]),
             score=score,
             threshold=threshold,
             warning_threshold=warning,

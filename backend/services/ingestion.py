@@ -12,9 +12,11 @@ Re-sending a window id returns the stored result and writes nothing.
 
 from __future__ import annotations
 
+import functools
 import hashlib
 import json
 import math
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from datetime import datetime, timedelta
@@ -22,7 +24,7 @@ from typing import Any, cast
 
 import numpy as np
 from pydantic import ValidationError
-from sqlalchemy import CursorResult, Table, insert, select, update
+from sqlalchemy import Connection, CursorResult, Insert, Table, bindparam, insert, select, update
 from sqlalchemy.exc import IntegrityError
 from sqlalchemy.orm import Session, sessionmaker
 
@@ -40,7 +42,7 @@ from backend.models import (
     utc_now,
 )
 from backend.schemas.windows import WindowMeta
-from backend.services.codec import FLOAT32_LE, encode_float32
+from backend.services.codec import FLOAT32_LE, PLANES, encode_float32
 from backend.services.health import HealthPolicy, open_alarm_ids, update_health
 
 STANDARD_GRAVITY_M_S2 = 9.80665
@@ -66,7 +68,7 @@ class WindowData:
 
     @property
     def sha256(self) -> str:
-        return hashlib.sha256(self.samples_m_s2.tobytes()).hexdigest()
+        return hashlib.sha256(self.samples_m_s2).hexdigest()
 
 
 def _pydantic_error(exc: ValidationError, prefix: str = "") -> ApiError:
@@ -79,7 +81,8 @@ def _pydantic_error(exc: ValidationError, prefix: str = "") -> ApiError:
 
 
 def check_window(meta: WindowMeta, samples: np.ndarray, limits: Limits) -> WindowData:
-    """Bounds on rate, count and values; converts to m/s² float32. 422 naming the field."""
+    """Bounds on rate, count and values; converts to m/s² float32 (any float ``samples``).
+    422 naming the field."""
     if not limits.min_sample_rate_hz <= meta.sample_rate_hz <= limits.max_sample_rate_hz:
         raise invalid(
             "sample_rate_hz",
@@ -99,9 +102,10 @@ def check_window(meta: WindowMeta, samples: np.ndarray, limits: Limits) -> Windo
     if not np.all(np.isfinite(samples)):
         bad = int(np.count_nonzero(~np.isfinite(samples)))
         raise invalid("samples", f"must be finite numbers; {bad} are NaN or infinite")
-    scale = STANDARD_GRAVITY_M_S2 if meta.unit == "g" else 1.0
-    stored = (samples * scale).astype(FLOAT32_LE)
-    if not np.all(np.isfinite(stored)):
+    if meta.unit == "g":
+        samples = samples.astype(float) * STANDARD_GRAVITY_M_S2
+    stored = np.asarray(samples, dtype=FLOAT32_LE)  # binary m/s²: the body itself, no copy
+    if stored is not samples and not np.all(np.isfinite(stored)):
         raise invalid("samples", "values overflow float32")
     return WindowData(meta, stored)
 
@@ -137,7 +141,7 @@ def parse_binary_window(query: Mapping[str, str], body: bytes, limits: Limits) -
         raise _pydantic_error(exc, prefix="query.") from exc
     if len(body) % 4:
         raise invalid("body", f"length {len(body)} is not a multiple of 4 (float32 samples)")
-    return check_window(meta, np.frombuffer(body, dtype=FLOAT32_LE).astype(float), limits)
+    return check_window(meta, np.frombuffer(body, dtype=FLOAT32_LE), limits)
 
 
 def shaft_hz_of(meta: WindowMeta, wheel_radius_m: float) -> float:
@@ -158,14 +162,21 @@ def run_detection(
         raise invalid("samples", str(exc)) from exc
 
 
-def insert_row(session: Session, row: Base) -> None:
+@functools.cache
+def _insert_into(table: Table) -> Insert:
+    return insert(table)
+
+
+def insert_row(connection: Connection, row: Base) -> None:
     """INSERT a fully populated new row with one Core statement, without the ORM unit of work
     (the ingestion hot path); the object stays a transient, read-only record."""
     table = cast(Table, row.__table__)
-    session.execute(insert(table), [{c.key: getattr(row, c.key) for c in table.columns}])
+    connection.execute(_insert_into(table), {c.key: getattr(row, c.key) for c in table.columns})
 
 
-def store_window(session: Session, data: WindowData, bearing_id: int, shaft_hz: float) -> Window:
+def store_window(
+    connection: Connection, data: WindowData, bearing_id: int, shaft_hz: float
+) -> Window:
     """Step 1: write the window and its compressed raw samples."""
     meta = data.meta
     window = Window(
@@ -182,7 +193,7 @@ def store_window(session: Session, data: WindowData, bearing_id: int, shaft_hz: 
         samples_sha256=data.sha256,
         samples=encode_float32(data.samples_m_s2),
     )
-    insert_row(session, window)
+    insert_row(connection, window)
     return window
 
 
@@ -206,7 +217,7 @@ def _indicator_dict(diagnosis: Diagnosis) -> dict[str, dict[str, Any]]:
 
 
 def record_diagnosis(
-    session: Session, window: Window, diagnosis: Diagnosis, policy: HealthPolicy
+    connection: Connection, window: Window, diagnosis: Diagnosis, policy: HealthPolicy
 ) -> tuple[DiagnosisRecord, str, list[int]]:
     """Step 2: store diagnosis and spectra and update health (once per window: the primary
     key refuses a second diagnosis).
@@ -214,8 +225,8 @@ def record_diagnosis(
     Returns the record, the axlebox health state and the ids of its open alarms.
     """
     record = diagnosis_record(window, diagnosis)
-    insert_row(session, record)
-    state, open_ids = update_health(session, window, record, policy)
+    insert_row(connection, record)
+    state, open_ids = update_health(connection, window, record, policy)
     return record, state, open_ids
 
 
@@ -232,9 +243,9 @@ def diagnosis_record(window: Window, diagnosis: Diagnosis) -> DiagnosisRecord:
         features=_finite(diagnosis.features),
         fault_frequencies_hz=_finite(diagnosis.fault_frequencies_hz),
         created_at=utc_now(),
-        spectrum_hz=encode_float32(diagnosis.spectrum.frequency_hz),
+        spectrum_hz=encode_float32(diagnosis.spectrum.frequency_hz, coded=PLANES),
         spectrum_amplitude=encode_float32(diagnosis.spectrum.amplitude),
-        envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz),
+        envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz, coded=PLANES),
         envelope_amplitude=encode_float32(diagnosis.envelope_spectrum.amplitude),
     )
 
@@ -264,26 +275,55 @@ class Slot:
     fault_orders: dict[str, float]
 
 
+# the current bearing of an axlebox, and whether the window id is stored already
+SLOT = (
+    select(
+        Axlebox.wheel_radius_m,
+        BearingInstallation.id,
+        BearingInstallation.fault_orders,
+        select(Window.id).where(Window.id == bindparam("window_id")).scalar_subquery(),
+    )
+    .join(BearingInstallation, BearingInstallation.axlebox_id == Axlebox.id)
+    .where(Axlebox.id == bindparam("axlebox_id"), BearingInstallation.removed_at.is_(None))
+)
+
+
 def find_slot(session: Session, data: WindowData) -> Slot | Window:
     """The axlebox's current bearing, in one round trip; or, for a re-sent window id, the
     stored window. 404 for an unknown axlebox."""
     window_id = str(data.meta.window_id)
-    slot = session.execute(
-        select(
-            Axlebox.wheel_radius_m,
-            BearingInstallation.id,
-            BearingInstallation.fault_orders,
-            select(Window.id).where(Window.id == window_id).scalar_subquery(),
-        )
-        .join(BearingInstallation, BearingInstallation.axlebox_id == Axlebox.id)
-        .where(Axlebox.id == data.meta.axlebox_id, BearingInstallation.removed_at.is_(None))
-    ).first()
+    params = {"window_id": window_id, "axlebox_id": data.meta.axlebox_id}
+    slot = session.connection().execute(SLOT, params).first()
     existing = session.get(Window, window_id) if slot is None or slot[3] else None
     if existing is not None:
         return existing
     if slot is None:
         raise not_found("axlebox", data.meta.axlebox_id)
     return Slot(slot[0], slot[1], slot[2])
+
+
+class SlotCache:
+    """Slots (current bearing, wheel radius) of axleboxes looked up in the last ``ttl_s``
+    seconds, so that most windows need no read before their diagnosis. A bearing replaced or
+    a radius changed by another process is seen at the latest ``ttl_s`` later (until then
+    its windows are stored as they would have been a few seconds earlier); the process that
+    made the change drops the entry at once."""
+
+    def __init__(self, ttl_s: float) -> None:
+        self.ttl_s = ttl_s
+        self._entries: dict[str, tuple[float, Slot]] = {}
+
+    def get(self, axlebox_id: str) -> Slot | None:
+        entry = self._entries.get(axlebox_id)
+        if entry is None or entry[0] < time.monotonic():
+            return None
+        return entry[1]
+
+    def put(self, axlebox_id: str, slot: Slot) -> None:
+        self._entries[axlebox_id] = (time.monotonic() + self.ttl_s, slot)
+
+    def drop(self, axlebox_id: str) -> None:
+        self._entries.pop(axlebox_id, None)
 
 
 def window_shaft_hz(meta: WindowMeta, slot: Slot) -> float:
@@ -326,23 +366,37 @@ def stored_result(session: Session, window: Window, data: WindowData) -> dict[st
 
 
 def ingest_window(
-    sessions: sessionmaker[Session], data: WindowData, policy: HealthPolicy
+    sessions: sessionmaker[Session],
+    data: WindowData,
+    policy: HealthPolicy,
+    slots: SlotCache | None = None,
 ) -> tuple[dict[str, Any], bool]:
-    """Inline ingestion (blocking: run it in a worker thread). Returns (result, created)."""
-    with sessions() as session:
-        without_transaction(session)
-        slot = find_slot(session, data)
-        if isinstance(slot, Window):
-            return stored_result(session, slot, data), False
+    """Inline ingestion (blocking: run it in a worker thread). Returns (result, created).
+
+    With ``slots`` a known axlebox needs no read before the diagnosis; a re-sent window id
+    is then found by the primary key of its INSERT (and diagnosed once more for nothing).
+    """
+    box = data.meta.axlebox_id
+    slot = slots.get(box) if slots is not None else None
+    if slot is None:
+        with sessions() as session:
+            without_transaction(session)
+            found = find_slot(session, data)
+            if isinstance(found, Window):
+                return stored_result(session, found, data), False
+        slot = found
+        if slots is not None:
+            slots.put(box, slot)
     shaft_hz = window_shaft_hz(data.meta, slot)
     diagnosis = run_detection(
         data.samples_m_s2.astype(float), data.meta.sample_rate_hz, shaft_hz, slot.fault_orders
     )
     try:
         with transaction(sessions) as session:
-            window = store_window(session, data, slot.bearing_id, shaft_hz)
+            connection = session.connection()
+            window = store_window(connection, data, slot.bearing_id, shaft_hz)
             return ingest_result(
-                window, *record_diagnosis(session, window, diagnosis, policy)
+                window, *record_diagnosis(connection, window, diagnosis, policy)
             ), True
     except IntegrityError:
         with sessions() as session:

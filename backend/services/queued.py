@@ -54,7 +54,8 @@ def store_queued_window(
     shaft_hz = window_shaft_hz(data.meta, slot)
     try:
         with transaction(sessions) as session:
-            window = store_window(session, data, slot.bearing_id, shaft_hz)
+            connection = session.connection()
+            window = store_window(connection, data, slot.bearing_id, shaft_hz)
             entry = QueuedWindow(
                 window_id=window.id,
                 axlebox_id=window.axlebox_id,
@@ -63,7 +64,7 @@ def store_queued_window(
                 state="queued",
                 error=None,
             )
-            insert_row(session, entry)
+            insert_row(connection, entry)
             return queued_result(window, entry.state, None), True
     except IntegrityError:
         with sessions() as session:
@@ -123,7 +124,7 @@ def fold_ready(
         query = select(DiagnosisRecord).where(DiagnosisRecord.window_id.in_(others))
         known.update({r.window_id: (windows[r.window_id], r) for r in session.scalars(query)})
     for window_id in ready:
-        update_health(session, *known[window_id], policy)
+        update_health(session.connection(), *known[window_id], policy)
     session.execute(delete(QueuedWindow).where(QueuedWindow.window_id.in_(ready)))
     return len(ready)
 
@@ -173,7 +174,7 @@ def diagnose_stored_window(
         if _lock_health(session, window.axlebox_id, window_id):
             return _diagnosis_of(session, window_id)  # diagnosed meanwhile (reclaimed message)
         record = diagnosis_record(window, diagnosis)
-        insert_row(session, record)
+        insert_row(session.connection(), record)
         fold_ready(session, window.axlebox_id, policy, new=(window, record))
     return record
 

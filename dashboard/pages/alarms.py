@@ -13,7 +13,7 @@ import dash_bootstrap_components as dbc
 from dash import ALL, Dash, Input, Output, State, ctx, dcc, html, no_update
 
 from dashboard.client import BackendClient, BackendError
-from dashboard.components import display_time, error_alert, guarded
+from dashboard.components import data_attributes, display_time, error_alert, guarded
 from dashboard.links import axlebox_href, build_query
 from dashboard.theme import NO_DATA, STATE_STYLES
 
@@ -224,10 +224,9 @@ def alarm_row(alarm: dict[str, Any]) -> html.Tr:
             html.Td(evidence_text(alarm.get("evidence") or {}), className="small"),
             html.Td(ack),
         ],
-        **{
-            "data-alarm": str(alarm["id"]),
-            "data-acknowledged": str(alarm["acknowledged"]).lower(),
-        },
+        **data_attributes(
+            {"alarm": str(alarm["id"]), "acknowledged": str(alarm["acknowledged"]).lower()}
+        ),
     )
 
 

@@ -18,14 +18,14 @@ from dash import ALL, Dash, Input, Output, ctx, dcc, html, no_update
 
 from dashboard import figures
 from dashboard.client import BackendClient
-from dashboard.components import display_time, guarded, state_badge
+from dashboard.components import data_attributes, display_time, guarded, state_badge
 from dashboard.links import build_query, fleet_href
 
 TREND_MAX_POINTS = 400
 WATERFALL_MAX_TIMES = 100
 WATERFALL_MAX_FREQUENCIES = 256
 WAVEFORM_MAX_POINTS = 2000
-GRAPH_CONFIG = {"displaylogo": False, "responsive": True}
+GRAPH_CONFIG: dcc.Graph.Config = {"displaylogo": False, "responsive": True}
 
 PRESETS: dict[str, timedelta | None] = {
     "all": None,
@@ -322,7 +322,7 @@ def diagnosis_view(window: dict[str, Any]) -> html.Div:
     return html.Div(
         row,
         id="axlebox-diagnosis",
-        **{"data-status": diagnosis["status"], "data-window": window["window_id"]},
+        **data_attributes({"status": diagnosis["status"], "window": window["window_id"]}),
     )
 
 

@@ -14,7 +14,7 @@ import dash_bootstrap_components as dbc
 from dash import Dash, Input, Output, dcc, html
 
 from dashboard.client import BackendClient, BackendError
-from dashboard.components import display_time, guarded, state_badge
+from dashboard.components import data_attributes, display_time, guarded, state_badge
 from dashboard.links import axlebox_href, build_query
 from dashboard.theme import NO_DATA, STATE_STYLES, STATES, severity
 
@@ -110,7 +110,7 @@ def _cell(item: dict[str, Any]) -> html.Div:
         title=tip,
         style={"backgroundColor": style.colour, "color": style.text_colour},
     )
-    return html.Div(link, **{"data-axlebox": item["axlebox_id"], "data-state": state})
+    return html.Div(link, **data_attributes({"axlebox": item["axlebox_id"], "state": state}))
 
 
 def _car(car: int, items: list[dict[str, Any]]) -> html.Div:
@@ -153,7 +153,7 @@ def train_layout(train_id: str, items: list[dict[str, Any]]) -> html.Div:
         ],
         className="mb-3",
     )
-    return html.Div(card, **{"data-train": train_id})
+    return html.Div(card, **data_attributes({"train": train_id}))
 
 
 def worst_table(items: list[dict[str, Any]]) -> html.Div:
@@ -174,7 +174,7 @@ def worst_table(items: list[dict[str, Any]]) -> html.Div:
                     html.Td(_number(item.get("rms"))),
                     html.Td(display_time(item.get("last_window_at"))),
                 ],
-                **{"data-axlebox": item["axlebox_id"]},
+                **data_attributes({"axlebox": item["axlebox_id"]}),
             )
         )
     header = html.Thead(
@@ -226,7 +226,7 @@ def counts_view(counts: dict[str, int]) -> html.Div:
         [state_badge(s, f": {n}") for s, n in counts.items()],
         className="counts",
         id="fleet-count-badges",
-        **{f"data-{s.replace(' ', '-')}": str(n) for s, n in counts.items()},
+        **data_attributes({s.replace(" ", "-"): str(n) for s, n in counts.items()}),
     )
 
 

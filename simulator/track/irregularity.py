@@ -121,27 +121,40 @@ def wavelength_band_m(params: IrregularityParameters) -> tuple[float, float]:
     return params.shortest_wavelength_m, params.longest_wavelength_m
 
 
-@numba.njit(cache=True)
-def _superpose(omegas, amplitudes, phases, x0_m, dx_m, out):
-    """out[c, i] = Σ_k amplitudes[c,k]·cos(omegas[c,k]·(x0 + i·dx) + phases[c,k])."""
+@numba.njit(cache=True, fastmath=True)
+def harmonic_sum_m(omegas, amplitudes, phases, x0_m, dx_m, out):
+    """out[c, i] = Σ_k amplitudes[c,k]·cos(omegas[c,k]·(x0 + i·dx) + phases[c,k]).
+
+    Each harmonic's phasor is rotated by exp(j·Ω·dx) from one point to the next (the
+    inner loop runs over the harmonics, so it vectorises) and restarted exactly every
+    ``block`` points, so rounding cannot accumulate.
+    """
     n_ch, n_h = omegas.shape
     n = out.shape[1]
     block = 256
+    re = np.empty(n_h)
+    im = np.empty(n_h)
+    rot_c = np.empty(n_h)
+    rot_s = np.empty(n_h)
     for c in range(n_ch):
-        for i in range(n):
-            out[c, i] = 0.0
+        amp = amplitudes[c]
         for k in range(n_h):
-            om = omegas[c, k]
-            amp = amplitudes[c, k]
-            rot_c = math.cos(om * dx_m)
-            rot_s = math.sin(om * dx_m)
-            for start in range(0, n, block):
-                angle = om * (x0_m + start * dx_m) + phases[c, k]
-                re = math.cos(angle)
-                im = math.sin(angle)
-                for i in range(start, min(start + block, n)):
-                    out[c, i] += amp * re
-                    re, im = re * rot_c - im * rot_s, re * rot_s + im * rot_c
+            rot_c[k] = math.cos(omegas[c, k] * dx_m)
+            rot_s[k] = math.sin(omegas[c, k] * dx_m)
+        for start in range(0, n, block):
+            x_start = x0_m + start * dx_m
+            for k in range(n_h):
+                angle = omegas[c, k] * x_start + phases[c, k]
+                re[k] = math.cos(angle)
+                im[k] = math.sin(angle)
+            for i in range(start, min(start + block, n)):
+                total = 0.0
+                for k in range(n_h):
+                    total += amp[k] * re[k]
+                    r = re[k]
+                    re[k] = r * rot_c[k] - im[k] * rot_s[k]
+                    im[k] = r * rot_s[k] + im[k] * rot_c[k]
+                out[c, i] = total
 
 
 @dataclass(frozen=True)
@@ -176,7 +189,7 @@ class SpectralIrregularity:
     def channels_m(self, x0_m: float, dx_m: float, n: int) -> np.ndarray:
         """(4, n) profile, alignment, cross-level, gauge at x0 + i·dx, m."""
         out = np.empty((4, n))
-        _superpose(self.omegas_rad_m, self.amplitudes_m, self.phases_rad, x0_m, dx_m, out)
+        harmonic_sum_m(self.omegas_rad_m, self.amplitudes_m, self.phases_rad, x0_m, dx_m, out)
         return out
 
     def rails_m(self, x0_m: float, dx_m: float, n: int) -> np.ndarray:

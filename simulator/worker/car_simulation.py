@@ -27,7 +27,7 @@ from simulator.worker.fleet import KMH_PER_M_S, DefectSpec, Fleet, TrainSpec
 from simulator.worker.schedule import PlannedWindow, defect_width_at
 
 SPEED_STEP_M_S = 0.5 / KMH_PER_M_S
-WIDTH_STEP_M = 0.1e-3
+WIDTH_STEP_M = 0.01e-3  # a growing defect's trend in steps finer than its effect
 SETTLE_S = 0.1
 
 

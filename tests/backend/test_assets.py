@@ -147,17 +147,29 @@ def test_bearing_replacement_keeps_the_slot_history(
     assert old["bearing_id"] == history["items"][1]["id"]
     windows = client.get(f"/api/v1/axleboxes/{box}/windows", headers=headers(keys["read"])).json()
     assert [w["window_id"] for w in windows["items"]] == [first["window_id"]]
+    after = window_json(healthy(2), axlebox_id=box, index=1)
+    assert (
+        client.post("/api/v1/windows", json=after, headers=headers(keys["ingest"])).status_code
+        == 201
+    )
+    new = client.get(f"/api/v1/windows/{after['window_id']}", headers=headers(keys["read"])).json()
+    assert new["bearing_id"] == history["items"][0]["id"]  # the slot was looked up afresh
 
 
 def test_wheel_radius_update_changes_the_shaft_rate(
     client: TestClient, keys: dict[str, str], train: dict
 ) -> None:
     box = "T01-C1-B1-A2-R"
+    before = window_json(healthy(1), axlebox_id=box, speed_kmh=180.0)
+    assert (
+        client.post("/api/v1/windows", json=before, headers=headers(keys["ingest"])).status_code
+        == 201
+    )
     patched = client.patch(
         f"/api/v1/axleboxes/{box}", json={"wheel_radius_m": 0.42}, headers=headers(keys["admin"])
     )
     assert patched.status_code == 200 and patched.json()["wheel_radius_m"] == 0.42
-    body = window_json(healthy(2), axlebox_id=box, speed_kmh=180.0)
+    body = window_json(healthy(2), axlebox_id=box, speed_kmh=180.0, index=1)
     assert (
         client.post("/api/v1/windows", json=body, headers=headers(keys["ingest"])).status_code
         == 201

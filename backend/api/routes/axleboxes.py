@@ -7,7 +7,7 @@ import io
 from collections.abc import Iterator
 from typing import Annotated, Any
 
-from fastapi import APIRouter, Query
+from fastapi import APIRouter, Query, Request
 from fastapi.responses import StreamingResponse
 from pydantic import AwareDatetime
 from sqlalchemy import select
@@ -75,13 +75,19 @@ def read_axlebox(axlebox_id: AssetPath, factory: Sessions, settings: AppSettings
     "/{axlebox_id}", response_model=AxleboxOut, dependencies=[ADMIN], summary="Set wheel radius"
 )
 def patch_axlebox(
-    axlebox_id: AssetPath, data: AxleboxPatch, factory: Sessions, settings: AppSettings
+    request: Request,
+    axlebox_id: AssetPath,
+    data: AxleboxPatch,
+    factory: Sessions,
+    settings: AppSettings,
 ) -> Any:
     with transaction(factory) as session:
         box = get_axlebox(session, axlebox_id)
         box.wheel_radius_m = data.wheel_radius_m
         session.flush()
-        return axlebox_views(session, [box], settings.baseline_windows)[0]
+        view = axlebox_views(session, [box], settings.baseline_windows)[0]
+    request.app.state.slot_cache.drop(axlebox_id)  # committed: new windows use the new radius
+    return view
 
 
 @router.put(
@@ -91,11 +97,17 @@ def patch_axlebox(
     summary="Install a new bearing in the slot (history kept, baseline restarts)",
 )
 def put_bearing(
-    axlebox_id: AssetPath, spec: BearingSpec, factory: Sessions, settings: AppSettings
+    request: Request,
+    axlebox_id: AssetPath,
+    spec: BearingSpec,
+    factory: Sessions,
+    settings: AppSettings,
 ) -> Any:
     with transaction(factory) as session:
         box = replace_bearing(session, axlebox_id, spec)
-        return axlebox_views(session, [box], settings.baseline_windows)[0]
+        view = axlebox_views(session, [box], settings.baseline_windows)[0]
+    request.app.state.slot_cache.drop(axlebox_id)  # committed: new windows go to the new one
+    return view
 
 
 @router.get(

@@ -6,9 +6,9 @@ import logging
 import uuid
 from typing import Annotated, Any, Literal
 
+import anyio.to_thread
 import redis
 from fastapi import APIRouter, Path, Request
-from fastapi.concurrency import run_in_threadpool
 from fastapi.responses import JSONResponse, Response
 
 from backend.api.deps import INGEST, READ, AppSettings, Policy, Sessions, Stream
@@ -104,7 +104,7 @@ async def post_window(
         else:
             data = parse_binary_window(query, body, limits)
         if stream is None:
-            return ingest_window(factory, data, policy)
+            return ingest_window(factory, data, policy, request.app.state.slot_cache)
         result, created = store_queued_window(factory, data)
         if created:
             try:
@@ -115,7 +115,8 @@ async def post_window(
                 )
         return result, created
 
-    result, created = await run_in_threadpool(work)
+    limiter = request.app.state.ingest_limiter
+    result, created = await anyio.to_thread.run_sync(work, limiter=limiter)
     model = QueuedResult if result["status"] in ("queued", "failed") else IngestResult
     payload = model.model_validate(result).model_dump(mode="json")
     status = 200 if not created else 202 if model is QueuedResult else 201

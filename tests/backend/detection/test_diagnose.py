@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 
@@ -17,6 +18,8 @@ from backend.detection import (
     get_bearing,
     shaft_rate_hz,
 )
+from backend.detection.diagnosis import _families
+from backend.detection.indicators import band_lines, comb_layout, rival_lines
 from backend.detection.kurtogram import fast_kurtogram
 from tests.backend.detection.signals import defect_signal
 
@@ -157,3 +160,44 @@ def test_band_above_nyquist_and_orders_as_bearing() -> None:
     assert d.fault == "outer"
     with pytest.raises(DetectionError, match="Nyquist"):
         diagnose(window("outer", 0), FS, SHAFT_HZ, orders, DetectionConfig(band_hz=(1e3, 2e4)))
+
+
+def test_cached_comb_layout_changes_nothing_and_is_read_only() -> None:
+    """The comb layout is cached per shaft rate (``indicators.comb_layout``, ``band_lines``,
+    ``rival_lines``): a diagnosis with a warm cache equals one computed from an empty cache,
+    for the automatic and the fixed band, and no cached array can be written to."""
+    x = window("inner", -5.0)
+    for config in (DetectionConfig(), DetectionConfig(band_hz=(2000.0, 8000.0))):
+        for cache in (comb_layout, band_lines, rival_lines):
+            cache.cache_clear()
+        cold = diagnose(x, FS, SHAFT_HZ, BEARING, config).to_dict()
+        warm = diagnose(x, FS, SHAFT_HZ, BEARING, config).to_dict()
+        assert all(c.cache_info().hits >= 1 for c in (comb_layout, band_lines, rival_lines))
+        assert warm == cold
+    families = tuple(_families(BEARING.orders(), SHAFT_HZ, 3))
+    layout = comb_layout(families, SHAFT_HZ, 1.0, 0.02, 1500)
+    rivals = rival_lines(layout, (("bpfo", "bpfi"), ("bpfi", "bpfo")))
+    bands = band_lines(layout, (1200, 1500), 1500)
+    cached = (layout, rivals, bands)
+    arrays = [getattr(o, f.name) for o in cached for f in dataclasses.fields(o)]
+    arrays = [a for a in arrays if isinstance(a, np.ndarray)]
+    assert len(arrays) == 18
+    assert not any(a.flags.writeable for a in arrays)
+
+
+def test_band_features_do_not_read_the_window_wrap_around() -> None:
+    """A strong 34 Hz bounce that does not end where it began, plus white noise: the FFT
+    band-pass must not turn the wrap-around step into band peaks (it once read a band
+    kurtosis of 822 and a crest factor of 46)."""
+    fs = 25_600.0
+    t = np.arange(int(fs)) / fs
+    noise_rms = 0.05
+    x = 25.0 * np.sin(2 * math.pi * 34.3 * t) + np.random.default_rng(0).normal(
+        0.0, noise_rms, t.size
+    )
+    d = diagnose(x, fs, 28.8, get_bearing("axlebox-trb-130x240"))
+    low, high = d.band_hz
+    in_band_rms = noise_rms * math.sqrt((high - low) / (fs / 2))
+    assert d.features["band_rms"] == pytest.approx(in_band_rms, rel=0.1)
+    assert 2.8 < d.features["band_kurtosis"] < 3.3
+    assert d.features["band_crest_factor"] < 6.0

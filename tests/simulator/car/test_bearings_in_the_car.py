@@ -150,15 +150,31 @@ def test_a_defect_raises_its_own_axleboxs_indicators_and_not_its_neighbours(
             assert abs(d_kurt[neighbour]) < 0.05 * d_kurt[W1L]
 
 
-def test_rms_grows_with_the_outer_defect_size(healthy: Window, outer_1mm: Window) -> None:
-    small = run({"W1-L": (RacewayDefect(Race.OUTER, 0.6e-3),)})
-    levels = [rms(w.accel_vertical[W1L]) for w in (healthy, small, outer_1mm)]
+@pytest.mark.parametrize("race", [Race.OUTER, Race.INNER])
+def test_rms_and_band_kurtosis_grow_with_the_defect_size(
+    race: Race, healthy: Window, outer_1mm: Window, inner_1mm: Window
+) -> None:
+    """Healthy < 0.4 mm < 1 mm: the broadband RMS, and the kurtosis of the 2–10 kHz band
+    where the impacts ring (the broadband kurtosis of small defects cannot grow: see
+    docs/validation.md)."""
+    small = run({"W1-L": (RacewayDefect(race, 0.4e-3),)})
+    large = outer_1mm if race == Race.OUTER else inner_1mm
+    windows = (healthy, small, large)
+    levels = [rms(w.accel_vertical[W1L]) for w in windows]
     assert levels[0] < levels[1] < levels[2]
+    band = scipy.signal.butter(4, (2000.0, 10_000.0), "bandpass", fs=healthy.fs_hz, output="sos")
+    kurtosis = [
+        scipy.stats.kurtosis(scipy.signal.sosfiltfilt(band, w.accel_vertical[W1L]), fisher=False)
+        for w in windows
+    ]
+    assert kurtosis[0] < 3.3  # the band's background is Gaussian
+    assert kurtosis[0] + 0.2 < kurtosis[1] < kurtosis[2]
 
 
 def test_the_gear_mesh_line_is_at_z_gear_times_the_shaft_rate(healthy: Window) -> None:
     """The mesh stiffness varies at z_gear·fr = 81 × 28.8 Hz; it reaches the axlebox through
-    the axle: a line standing out of the spectrum around it."""
+    the axle: a line standing out of the spectrum around it on the gear's side (the right
+    axleboxes: the gear sits at y = −0.45 m), above the rail roughness and background."""
     z_gear = fra(6, 300.0).vehicle.transmission.gears.gear_teeth
     fr = float(healthy.shaft_hz[0])
     f, p = scipy.signal.welch(healthy.accel_vertical, fs=healthy.fs_hz, nperseg=4096)
@@ -166,5 +182,7 @@ def test_the_gear_mesh_line_is_at_z_gear_times_the_shaft_rate(healthy: Window) -
     near = (np.abs(f - mesh) < 300) & (np.abs(f - mesh) > 20)
     at = np.abs(f - mesh) <= f[1]
     ratio = p[:, at].max(axis=1) / np.median(p[:, near], axis=1)
-    assert np.median(ratio) > 3.0
+    gear_side = [i for i, name in enumerate(healthy.axlebox_names) if name.endswith("-R")]
+    assert gear_side == [1, 3, 5, 7]
+    assert np.all(ratio[gear_side] > 3.0)
     assert math.isclose(z_gear * fr, 2335, rel_tol=0.01)

@@ -71,9 +71,10 @@ def test_defect_widths_are_quantised_and_appear_at_their_start() -> None:
     car = CarSimulation(FLEET, TRAIN, 1)
     assert car.widths_at(90.0) == {}  # the defect appears at 100 s
     assert car.widths_at(100.0) == {"W2-L": pytest.approx(0.2e-3)}
-    # 0.2 → 1.2 mm over 500 s: the next 0.1 mm step (0.3 mm, rounded) from 125 s
-    assert car.widths_at(120.0) == {"W2-L": pytest.approx(0.2e-3)}
-    assert car.widths_at(130.0) == {"W2-L": pytest.approx(0.3e-3)}
+    # 0.2 → 1.2 mm over 500 s (2 µm/s): the next 0.01 mm step (0.21 mm, rounded) from 102.5 s
+    assert car.widths_at(102.0) == {"W2-L": pytest.approx(0.2e-3)}
+    assert car.widths_at(103.0) == {"W2-L": pytest.approx(0.21e-3)}
+    assert car.widths_at(130.0) == {"W2-L": pytest.approx(0.26e-3)}
 
 
 def test_model_is_rebuilt_only_when_the_speed_changes() -> None:
@@ -91,12 +92,12 @@ def test_a_defect_grows_on_the_running_model_and_a_speed_change_rebuilds_it() ->
     assert model is not None and car.builds == 1 and model.scenario.defects == {}
     assert fs_hz == 20480 and all(s.shape == (5120,) for s in signals.values())
     car.simulate(PlannedWindow(10, 100.0, 83.3))  # the defect appears
-    car.simulate(PlannedWindow(13, 130.0, 83.3))  # and reaches 0.3 mm
+    car.simulate(PlannedWindow(13, 130.0, 83.3))  # and reaches 0.26 mm
     assert car.simulation is model and car.builds == 1
     (defect,) = model.scenario.defects["W2-L"]
-    assert defect.race == Race.OUTER and defect.width_m == pytest.approx(0.3e-3)
+    assert defect.race == Race.OUTER and defect.width_m == pytest.approx(0.26e-3)
     car.simulate(PlannedWindow(14, 140.0, 80.0))  # braking: a new model, other track
     assert car.simulation is not model and car.builds == 2
     assert car.simulation.scenario.seed == car_seed(TRAIN, 1, 1)
     (defect,) = car.simulation.scenario.defects["W2-L"]
-    assert defect.width_m == pytest.approx(0.3e-3)
+    assert defect.width_m == pytest.approx(0.28e-3)
