@@ -7,7 +7,7 @@ single-threaded, in CPU time, best of several rounds, on the synthetic outer-rac
 the test suite. Every call of the fixed-band row reuses the comb layout cached for its shaft
 rate (``indicators.comb_layout``), as consecutive windows at one speed do; the row "new shaft
 rate every call" gives the cost when it is rebuilt for every window. Also measured: the FFTs
-alone that the fixed-band path needs (plain and tapered rfft, the envelope's inverse FFT and
+alone that the fixed-band path needs (the tapered rfft, the envelope's inverse FFT and
 rfft, the band-passed signal's irfft), the floor of that path; and what the squared envelope
 spectra cost at the reduced rate the library uses (the band shifted to baseband,
 M = W + A + 1 points) against the same computation at the full rate N, for the fixed band

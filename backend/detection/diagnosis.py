@@ -1,7 +1,7 @@
 """The decision for one window: ``diagnose(x, fs, shaft_hz, bearing, config) -> Diagnosis``.
 
-Steps (each in its own module): the rfft of the window; cepstrum pre-whitening of the
-rfft of the end-tapered window (``end_taper``); the demodulation band; the squared
+Steps (each in its own module): the rfft of the end-tapered window (``end_taper``), the
+one forward transform; its cepstrum pre-whitening; the demodulation band; the squared
 envelope spectrum (SES) of that band; the BPFO/BPFI/FTF/BSF indicators with thresholds
 from the no-fault statistics; time features of the raw and the band-passed window; the
 decision.
@@ -201,6 +201,13 @@ def end_taper(n: int) -> np.ndarray:
     return taper
 
 
+@functools.lru_cache(maxsize=16)
+def taper_gain(n: int) -> float:
+    """Coherent gain of ``end_taper`` (its mean, 1 − TAPER_FRACTION/2): the stored amplitude
+    spectrum is divided by it, so a tone of amplitude A reads A."""
+    return float(np.mean(end_taper(n)))
+
+
 def band_passed_interior(tapered: np.ndarray, k1: int, k2: int, n: int) -> np.ndarray:
     """The band-passed window over the flat middle of ``end_taper`` (75 % of the samples).
 
@@ -244,14 +251,14 @@ def diagnose(
     n = signal.size
     duration = n / fs
     signal = signal - mean
-    spectrum = sfft.rfft(signal)
-    tapered = sfft.rfft(signal * end_taper(n))
+    taper = end_taper(n)
+    tapered = sfft.rfft(signal * taper)
     f_top = highest_tested_hz(orders, shaft_hz, config.n_harmonics)
     if config.prewhiten:
         searched = band_bins(config.band_hz or wide_band_hz(f_top, fs), n, fs)
         envelope_input = whiten(tapered, *searched)
     else:
-        envelope_input = spectrum
+        envelope_input = tapered
 
     candidates = _candidate_bands(envelope_input, fs, n, f_top, config)
     bins = [band_bins(band, n, fs) for band, _, _ in candidates]
@@ -279,7 +286,7 @@ def diagnose(
     features = time_features(signal)
     features.update(time_features(band_passed_interior(tapered, k1, k2, n), prefix="band_"))
 
-    magnitude = np.abs(spectrum)
+    magnitude = np.abs(tapered)
     kept = peak_bins(magnitude, config.spectrum_points)
     length = min(int(ses.lengths[chosen]), int(np.searchsorted(ses.frequency_hz, ses_top_hz)))
     dc = float(ses.dc[chosen])
@@ -295,7 +302,7 @@ def diagnose(
         band_source=source,
         band_kurtosis=band_kurtosis,
         fault_frequencies_hz=orders.frequencies_hz(shaft_hz),
-        spectrum=Spectrum(kept * (fs / n), magnitude[kept] * (2.0 / n)),
+        spectrum=Spectrum(kept * (fs / n), magnitude[kept] * (2.0 / (n * taper_gain(n)))),
         envelope_spectrum=Spectrum(ses.frequency_hz[ses_kept], ses_amplitude[ses_kept]),
         fs=fs,
         n_samples=n,
