@@ -82,6 +82,8 @@ class Settings(BaseSettings):
     health_consecutive: int = Field(default=3, ge=1, le=100)
     health_m: int = Field(default=4, ge=1, le=100)
     health_k: int = Field(default=6, ge=1, le=100)
+    # Warning: M of the last K at warning or above raise it, K clean windows in a row clear it.
+    health_warning_m: int = Field(default=3, ge=1, le=100)
     baseline_windows: int = Field(default=10, ge=1, le=10_000)
 
     @field_validator("database_url")
@@ -111,6 +113,10 @@ class Settings(BaseSettings):
                 "health hysteresis needs health_consecutive <= health_k, health_m <= health_k, "
                 "2*health_m > health_k and health_m + health_consecutive > health_k "
                 f"(got N={n}, M={m}, K={k}) so that raising and clearing cannot both hold"
+            )
+        if self.health_warning_m > k:
+            raise ValueError(
+                f"health_warning_m must be <= health_k (got {self.health_warning_m} > {k})"
             )
         return self
 

@@ -29,7 +29,7 @@ from backend.db import make_engine, make_session_factory, transaction
 from backend.errors import install_error_handlers
 from backend.security import KeyCache
 from backend.services.health import HealthPolicy
-from backend.services.hysteresis import HysteresisPolicy
+from backend.services.hysteresis import HysteresisPolicy, WarningPolicy
 from backend.services.ingestion import SlotCache, purge_raw_samples
 from backend.services.stream import WindowStream
 
@@ -54,6 +54,7 @@ def health_policy_of(settings: Settings) -> HealthPolicy:
         hysteresis=HysteresisPolicy(
             n=settings.health_consecutive, m=settings.health_m, k=settings.health_k
         ),
+        warning=WarningPolicy(m=settings.health_warning_m, k=settings.health_k),
         baseline_windows=settings.baseline_windows,
     )
 

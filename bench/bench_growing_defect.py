@@ -33,7 +33,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
 from backend.detection import DetectionConfig
 from backend.security import create_key
-from backend.services.hysteresis import HysteresisPolicy, next_active
+from backend.services.hysteresis import (
+    HysteresisPolicy,
+    WarningPolicy,
+    next_active,
+    next_warning,
+)
 from simulator.worker.fleet import load_fleet
 from simulator.worker.schedule import defect_width_at
 from tests.live_backend import BackendProcess
@@ -71,16 +76,19 @@ def trend_points(url: str, key: str) -> list[dict[str, Any]]:
 
 
 def replay_health(statuses: list[str], faults: list[str]) -> list[str]:
-    """The health state after each window, by the backend's hysteresis (default policy)."""
-    policy = HysteresisPolicy()
-    warning = alarm = False
+    """The health state after each window, by the backend's own rules (default policies)."""
+    alarm_policy, warning_policy = HysteresisPolicy(), WarningPolicy()
+    warning = False
+    alarms = dict.fromkeys(("outer", "inner"), False)
     states = []
     for i in range(len(statuses)):
         newest_first = list(range(i, -1, -1))
-        warning = next_active([LEVEL[statuses[j]] >= 1 for j in newest_first], warning, policy)
-        exceeded = [statuses[j] == "alarm" and faults[j] == "outer" for j in newest_first]
-        alarm = next_active(exceeded, alarm, policy)
-        states.append("alarm" if alarm else "warning" if warning else "ok")
+        at_warning = [LEVEL[statuses[j]] >= 1 for j in newest_first]
+        warning = next_warning(at_warning, warning, warning_policy)
+        for fault in alarms:
+            exceeded = [statuses[j] == "alarm" and faults[j] == fault for j in newest_first]
+            alarms[fault] = next_active(exceeded, alarms[fault], alarm_policy)
+        states.append("alarm" if any(alarms.values()) else "warning" if warning else "ok")
     return states
 
 

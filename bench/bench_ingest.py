@@ -3,10 +3,13 @@ time ``diagnose`` alone takes per window, measured in the same run.
 
 For each database (SQLite, PostgreSQL) and encoding (binary, JSON), ``axlewatch serve`` runs
 in a subprocess and concurrent clients send 1 s windows at 25.6 kHz (bounded by count and
-time). Besides throughput and p50/p99 latency, the CPU time of the server processes per
-window is read from /proc, so the HTTP + database overhead per window is
+time). Besides throughput and p50/p99 latency, the CPU time per window of the server
+processes and of the PostgreSQL processes working for it (its connections, tagged with
+``APPLICATION_NAME``, and the WAL writer, checkpointer and background writer) is read from
+/proc, so the HTTP + database overhead per window is
 ``server CPU + PostgreSQL CPU per window - diagnose alone``. The ingestion service is also
-timed in this process without HTTP, one window at a time.
+timed in this process without HTTP, one window at a time, with the part of it spent in the
+diagnosis.
 
 Run: ``.venv/bin/python bench/bench_ingest.py [--windows 300] [--clients 8] [--workers 2]``.
 """

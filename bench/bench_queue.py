@@ -9,7 +9,7 @@ work per window, without HTTP (``bench/bench_ingest.py`` measures the HTTP side)
 the best of ``--repeats`` runs (the machine is shared; the best run is the least disturbed).
 The machine's cores bound the scaling.
 
-Run: ``.venv/bin/python bench/bench_queue.py [--windows 120] [--workers 1 2 4] [--repeats 2]``.
+Run: ``.venv/bin/python bench/bench_queue.py [--windows 160] [--workers 1 2 4] [--repeats 2]``.
 """
 
 from __future__ import annotations

@@ -25,7 +25,7 @@ from backend.models import (
     utc_now,
 )
 from backend.services.baseline import update_statistics
-from backend.services.hysteresis import HysteresisPolicy, next_active
+from backend.services.hysteresis import HysteresisPolicy, WarningPolicy, next_active, next_warning
 
 FAULT_TYPES = ("outer", "inner")
 LEVEL = {"ok": 0, "warning": 1, "alarm": 2}
@@ -39,9 +39,11 @@ ALARMS = cast(Table, Alarm.__table__)
 
 @dataclass(frozen=True)
 class HealthPolicy:
-    """Hysteresis of alarms and warnings, and the size of the baseline."""
+    """Hysteresis of alarms (``hysteresis``) and of the warning (``warning``), and the size of
+    the baseline."""
 
     hysteresis: HysteresisPolicy = field(default_factory=HysteresisPolicy)
+    warning: WarningPolicy = field(default_factory=WarningPolicy)
     baseline_windows: int = 10
 
 
@@ -209,7 +211,7 @@ def update_health(
         if alarm is not None:
             open_alarms[fault] = alarm
     warnings = [LEVEL[status] >= 1 for _, status, _ in votes]
-    warning_active = next_active(warnings, row.warning_active, policy.hysteresis)
+    warning_active = next_warning(warnings, row.warning_active, policy.warning)
     state = "alarm" if open_alarms else "warning" if warning_active else "ok"
     values: dict[str, Any] = {"recent": recent, "warning_active": warning_active}
     if state != row.state:

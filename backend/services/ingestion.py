@@ -69,7 +69,7 @@ class WindowData:
 
     @property
     def sha256(self) -> str:
-        return hashlib.sha256(self.samples_m_s2).hexdigest()
+        return hashlib.sha256(self.samples_m_s2.data).hexdigest()
 
 
 def _pydantic_error(exc: ValidationError, prefix: str = "") -> ApiError:

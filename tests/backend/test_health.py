@@ -7,7 +7,7 @@ import itertools
 import pytest
 from fastapi.testclient import TestClient
 
-from backend.services.hysteresis import HysteresisPolicy, next_active
+from backend.services.hysteresis import HysteresisPolicy, WarningPolicy, next_active, next_warning
 from tests.backend.conftest import headers, window_json
 from tests.backend.signals import healthy, outer_race_fault
 
@@ -50,6 +50,38 @@ def test_raising_and_clearing_cannot_both_hold() -> None:
         raised = next_active(newest_first, False, POLICY)
         cleared = not next_active(newest_first, True, POLICY)
         assert not (raised and cleared), flags
+
+
+WARNING = WarningPolicy(m=3, k=6)
+
+
+def run_warning(flags: list[bool], policy: WarningPolicy = WARNING) -> list[bool]:
+    """Warning state after each window of ``flags`` (oldest first)."""
+    active, states = False, []
+    for i in range(len(flags)):
+        active = next_warning(flags[i::-1], active, policy)
+        states.append(active)
+    return states
+
+
+def test_warning_rises_on_sporadic_evidence_before_an_alarm_would() -> None:
+    """3 of 6 at warning or above, none of them adjacent: a warning, and no alarm."""
+    flags = [True, False, True, False, True, False]
+    assert run_warning(flags) == [False, False, False, False, True, True]
+    assert not any(run(flags))  # the alarm's 3 in a row or 4 of 6: not yet
+
+
+def test_warning_clears_only_after_k_clean_windows_in_a_row() -> None:
+    states = run_warning([True] * 3 + [False] * 5 + [True] + [False] * 6)
+    assert states[2:9] == [True] * 7  # 5 clean windows, then a hit: still active
+    assert states[-2:] == [True, False]  # cleared by the 6th clean window in a row
+
+
+def test_warning_ignores_one_or_two_noisy_windows() -> None:
+    for length in range(1, 13):
+        for first, second in itertools.combinations(range(length), 2):
+            flags = [i in (first, second) for i in range(length)]
+            assert not any(run_warning(flags)), flags
 
 
 def ingest(client: TestClient, key: str, samples, index: int, box: str = BOX) -> dict:
@@ -101,8 +133,9 @@ def test_alarm_lifecycle_raise_update_clear_acknowledge(
     assert again.status_code == 409
     assert client.post("/api/v1/alarms/999/ack", json={"by": "x"}, headers=admin).status_code == 404
 
-    recovery = [ingest(client, key, healthy(20 + i), 8 + i) for i in range(3)]
-    assert [r["health"] for r in recovery] == ["alarm", "alarm", "ok"]
+    # the alarm clears after 3 clean windows; the warning stays until 6 clean in a row
+    recovery = [ingest(client, key, healthy(20 + i), 8 + i) for i in range(6)]
+    assert [r["health"] for r in recovery] == ["alarm", "alarm"] + ["warning"] * 3 + ["ok"]
     cleared = client.get(f"/api/v1/alarms/{alarm['id']}", headers=read).json()
     assert cleared["state"] == "cleared" and cleared["clear_reason"] == "recovered"
     assert results[0]["health"] == "ok"
@@ -160,5 +193,5 @@ def test_late_windows_take_their_place_in_time(
     assert [r["health"] for r in late] == ["alarm", "alarm", "alarm"]
     box = client.get(f"/api/v1/axleboxes/{BOX}", headers=headers(keys["read"])).json()
     assert box["health"]["last_window_at"] == "2026-12-01T08:12:00Z"
-    newer = [ingest(client, key, healthy(50 + i), 20 + i) for i in range(3)]
-    assert [r["health"] for r in newer] == ["alarm", "alarm", "ok"]
+    newer = [ingest(client, key, healthy(50 + i), 20 + i) for i in range(6)]
+    assert [r["health"] for r in newer] == ["alarm", "alarm"] + ["warning"] * 3 + ["ok"]
