@@ -475,8 +475,20 @@ def trend_figure(trend: dict[str, Any]) -> Figure:
                 "yaxis": indicator_axis,
                 "mode": "lines",
                 "line": {"color": colour, "dash": "dash", "width": 1},
-                "name": f"{name.upper()} threshold",
-                "hovertemplate": "threshold %{y:.3g}<extra></extra>",
+                "name": f"{name.upper()} alarm threshold",
+                "hovertemplate": "alarm threshold %{y:.3g}<extra></extra>",
+            }
+        )
+        data.append(
+            {
+                "type": "scatter",
+                "x": times,
+                "y": [p["indicators"][name]["warning_threshold"] for p in points],
+                "yaxis": indicator_axis,
+                "mode": "lines",
+                "line": {"color": colour, "dash": "dashdot", "width": 0.8},
+                "name": f"{name.upper()} warning threshold",
+                "hovertemplate": "warning threshold %{y:.3g}<extra></extra>",
             }
         )
         mean = ((baseline.get("indicators") or {}).get(name) or {}).get("mean")

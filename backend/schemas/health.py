@@ -72,8 +72,11 @@ class FleetSummary(BaseModel):
 
 
 class IndicatorPoint(BaseModel):
+    """A fault indicator's score with its alarm and warning thresholds (same scale)."""
+
     score: float
     threshold: float
+    warning_threshold: float
 
 
 class TrendPoint(BaseModel):

@@ -137,10 +137,15 @@ def _point(row: Row, n_windows: int = 1) -> dict[str, Any]:
         "fault": row.fault,
         "confidence": row.confidence,
         "features": row.features,
-        "indicators": {
-            name: {"score": ind["score"], "threshold": ind["threshold"]}
-            for name, ind in row.indicators.items()
-        },
+        "indicators": {name: _indicator_point(ind) for name, ind in row.indicators.items()},
+    }
+
+
+def _indicator_point(ind: dict[str, Any]) -> dict[str, float]:
+    return {
+        "score": ind["score"],
+        "threshold": ind["threshold"],
+        "warning_threshold": ind["warning_threshold"],
     }
 
 
@@ -159,8 +164,7 @@ def _bucket_point(rows: Sequence[Row]) -> dict[str, Any]:
     indicators = {}
     for name in rows[-1].indicators:
         top = max(rows, key=lambda r: r.indicators.get(name, {}).get("score", float("-inf")))
-        ind = top.indicators[name]
-        indicators[name] = {"score": ind["score"], "threshold": ind["threshold"]}
+        indicators[name] = _indicator_point(top.indicators[name])
     point["indicators"] = indicators
     return point
 

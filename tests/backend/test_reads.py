@@ -69,7 +69,8 @@ def test_trend_pages_cover_the_range_without_gaps_or_overlap(
     assert [p["window_id"] for p in ranged["points"]] == history[3:5]
     point = ranged["points"][0]
     assert point["speed_kmh"] == 200.0 and point["shaft_hz"] == pytest.approx(shaft_hz())
-    assert point["indicators"]["bpfo"]["threshold"] > 0
+    bpfo = point["indicators"]["bpfo"]
+    assert bpfo["threshold"] > bpfo["warning_threshold"] > 0
     bad = client.get(
         f"/api/v1/axleboxes/{BOX}/trend", params={"cursor": "!!"}, headers=headers(keys["read"])
     )

@@ -80,9 +80,10 @@ def test_defective_axlebox_shows_its_trend_and_bpfo_on_the_envelope_peak(
 
     assert datasets(browser, "#axlebox-health-state [data-state]") == [{"state": "alarm"}]
     trend = {t["name"]: t for t in plotly_data(browser, "axlebox-trend-graph")}
-    scores, thresholds = trend["BPFO score"]["y"], trend["BPFO threshold"]["y"]
+    scores, thresholds = trend["BPFO score"]["y"], trend["BPFO alarm threshold"]["y"]
+    warnings = trend["BPFO warning threshold"]["y"]
     assert len(scores) == 8
-    assert all(s < t for s, t in zip(scores[:4], thresholds[:4], strict=True))
+    assert all(s < w < t for s, w, t in zip(scores[:4], warnings[:4], thresholds[:4], strict=True))
     assert all(s > t for s, t in zip(scores[4:], thresholds[4:], strict=True))
 
     assert datasets(browser, "#axlebox-diagnosis")[0]["status"] == "alarm"

@@ -25,8 +25,8 @@ def trend_point(i: int, status: str = "ok", bpfo: float = 1.0) -> dict:
         "confidence": 0.9,
         "features": {"rms": 1.0 + i, "kurtosis": 3.0, "crest_factor": 4.0, "peak": 4.0},
         "indicators": {
-            "bpfo": {"score": bpfo, "threshold": 30.0},
-            "bpfi": {"score": 2.0, "threshold": 40.0},
+            "bpfo": {"score": bpfo, "threshold": 30.0, "warning_threshold": 29.0},
+            "bpfi": {"score": 2.0, "threshold": 40.0, "warning_threshold": 39.0},
         },
         "relative": None,
     }
@@ -115,7 +115,8 @@ def test_trend_has_features_indicators_and_speed_with_window_ids_for_clicks() ->
     band = traces["baseline ±3σ"]
     assert max(band["y"]) == pytest.approx(3.5) and min(band["y"]) == pytest.approx(0.5)
     assert band["yaxis"] == rms["yaxis"] == "y"
-    assert traces["BPFO threshold"]["y"] == [30.0] * 6
+    assert traces["BPFO alarm threshold"]["y"] == [30.0] * 6
+    assert traces["BPFO warning threshold"]["y"] == [29.0] * 6
     assert traces["BPFO score"]["y"][-1] == 500.0
     assert traces["BPFO score"]["yaxis"] == "y4"
     assert traces["BPFO baseline"]["y"][0] == 1.5
