@@ -17,6 +17,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import statistics
 import subprocess
 import sys
 import tempfile
@@ -107,9 +108,11 @@ def plot(path: Path, rows: list[dict[str, Any]]) -> None:
         keep = [i for i, r in enumerate(rows) if r["status"] == status]
         ax.scatter([t_min[i] for i in keep], [max(rows[i]["bpfo"], 0.1) for i in keep], s=9,
                    color=colour, label=f"window {status}")  # fmt: skip
-    ax.axhline(rows[0]["warning_threshold"], color="tab:orange", ls="--", lw=0.8,
-               label="warning threshold")  # fmt: skip
-    ax.axhline(rows[0]["threshold"], color="tab:red", ls="--", lw=0.8, label="alarm threshold")
+    # the thresholds move a little with the number of bands tried: their median
+    warning = statistics.median(r["warning_threshold"] for r in rows)
+    alarm = statistics.median(r["threshold"] for r in rows)
+    ax.axhline(warning, color="tab:orange", ls="--", lw=0.8, label="warning threshold")
+    ax.axhline(alarm, color="tab:red", ls="--", lw=0.8, label="alarm threshold")
     ax.set_yscale("log")
     ax.set_ylabel("BPFO score (−log10 p)")
     width = ax.twinx()
@@ -130,6 +133,7 @@ def plot(path: Path, rows: list[dict[str, Any]]) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--plot", type=Path, help="write the trend figure to this PNG")
+    parser.add_argument("--rows", type=Path, help="write the per-window rows to this JSON")
     args = parser.parse_args()
     fleet = load_fleet("demo")
     (spec,) = [t for t in fleet.trains if t.id == TRAIN]
@@ -148,7 +152,12 @@ def main() -> None:
             points = trend_points(backend.url, read)
             alarms = httpx.get(
                 f"{backend.url}/api/v1/alarms",
-                params={"axlebox_id": AXLEBOX},
+                params={"train_id": TRAIN},
+                headers={"X-API-Key": read},
+            ).json()["items"]
+            summary_items = httpx.get(
+                f"{backend.url}/api/v1/fleet/summary",
+                params={"train_id": TRAIN},
                 headers={"X-API-Key": read},
             ).json()["items"]
         finally:
@@ -187,10 +196,14 @@ def main() -> None:
         "health_alarm_from": first("health", "alarm"),
         "health_warning_windows": sum(r["health"] == "warning" for r in rows),
         "backend_alarms": [
-            {k: a.get(k) for k in ("fault", "state", "raised_at", "n_windows")} for a in alarms
+            {k: a.get(k) for k in ("axlebox_id", "fault", "state", "raised_at", "n_windows")}
+            for a in alarms
         ],
+        "final_health": {item["axlebox_id"]: item["state"] for item in summary_items},
     }
     print(json.dumps(summary, indent=2))
+    if args.rows:
+        args.rows.write_text(json.dumps(rows))
     if args.plot:
         plot(args.plot, rows)
 

@@ -467,30 +467,22 @@ def trend_figure(trend: dict[str, Any]) -> Figure:
                 "hovertemplate": hover,
             }
         )
-        data.append(
-            {
-                "type": "scatter",
-                "x": times,
-                "y": [p["indicators"][name]["threshold"] for p in points],
-                "yaxis": indicator_axis,
-                "mode": "lines",
-                "line": {"color": colour, "dash": "dash", "width": 1},
-                "name": f"{name.upper()} alarm threshold",
-                "hovertemplate": "alarm threshold %{y:.3g}<extra></extra>",
-            }
-        )
-        data.append(
-            {
-                "type": "scatter",
-                "x": times,
-                "y": [p["indicators"][name]["warning_threshold"] for p in points],
-                "yaxis": indicator_axis,
-                "mode": "lines",
-                "line": {"color": colour, "dash": "dashdot", "width": 0.8},
-                "name": f"{name.upper()} warning threshold",
-                "hovertemplate": "warning threshold %{y:.3g}<extra></extra>",
-            }
-        )
+        for level, key, dash in (
+            ("alarm", "threshold", "dash"),
+            ("warning", "warning_threshold", "dashdot"),
+        ):
+            data.append(
+                {
+                    "type": "scatter",
+                    "x": times,
+                    "y": [p["indicators"][name][key] for p in points],
+                    "yaxis": indicator_axis,
+                    "mode": "lines",
+                    "line": {"color": colour, "dash": dash, "width": 1},
+                    "name": f"{name.upper()} {level} threshold",
+                    "hovertemplate": f"{level} threshold %{{y:.3g}}<extra></extra>",
+                }
+            )
         mean = ((baseline.get("indicators") or {}).get(name) or {}).get("mean")
         if mean:
             data.append(
