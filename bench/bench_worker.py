@@ -26,10 +26,12 @@ import uuid
 from dataclasses import replace
 from pathlib import Path
 
-import httpx
 import numpy as np
 import tomli_w
 
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
+
+from backend.security import create_key
 from simulator.worker.car_simulation import CarSimulation
 from simulator.worker.delivery import BackendClient
 from simulator.worker.disk_queue import DiskQueue, SensorWindow
@@ -38,6 +40,7 @@ from simulator.worker.progress import DeliveryStats
 from simulator.worker.runner import register_fleet
 from simulator.worker.schedule import PlannedWindow
 from simulator.worker.sender import StopSignal, deliver
+from tests.live_backend import BackendProcess
 
 DUTY_CYCLE = 10.0  # the demo sensor: 1 s window every 10 s
 
@@ -56,36 +59,11 @@ def bench_simulation(n_windows: int) -> tuple[float, float]:
     return build_s, n_windows * fleet.sensor.window_s / (time.perf_counter() - started)
 
 
-class Backend:
-    def __init__(self, folder: Path) -> None:
-        from backend.security import create_key
-
-        self.url = "http://127.0.0.1:8765"
-        database = f"sqlite:///{folder / 'bench.db'}"
-        self.key = create_key(database, "ingest", "bench")
-        env = {**os.environ, "AXLEWATCH_DATABASE_URL": database}
-        command = [sys.executable, "-m", "axlewatch", "-q", "serve", "--port", "8765"]
-        self.process = subprocess.Popen(
-            command, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
-        )
-        for _ in range(300):
-            try:
-                if httpx.get(f"{self.url}/readyz", timeout=1).status_code == 200:
-                    return
-            except httpx.HTTPError:
-                time.sleep(0.1)
-        raise RuntimeError("backend did not start")
-
-    def stop(self) -> None:
-        self.process.terminate()
-        self.process.wait(30)
-
-
-def bench_delivery(backend: Backend, folder: Path, n_posts: int) -> float:
+def bench_delivery(backend: BackendProcess, key: str, folder: Path, n_posts: int) -> float:
     """Windows per second posted from the queue to the backend."""
     fleet = load_fleet("demo")
     signals, stats = StopSignal(), DeliveryStats()
-    client = BackendClient(backend.url, backend.key, signals.abort)
+    client = BackendClient(backend.url, key, signals.abort)
     register_fleet(client, fleet)
     queue = DiskQueue(folder / "queue", n_posts)
     rng = np.random.default_rng(0)
@@ -112,7 +90,9 @@ def bench_delivery(backend: Backend, folder: Path, n_posts: int) -> float:
     return n_posts / elapsed
 
 
-def bench_end_to_end(backend: Backend, folder: Path, run_s: float) -> tuple[float, int]:
+def bench_end_to_end(
+    backend: BackendProcess, key: str, folder: Path, run_s: float
+) -> tuple[float, int]:
     """(axlebox windows per wall second, windows) of ``axlewatch worker --fast``."""
     import tomllib
     from importlib import resources
@@ -127,7 +107,7 @@ def bench_end_to_end(backend: Backend, folder: Path, run_s: float) -> tuple[floa
     fleet_path = folder / "bench.toml"
     fleet_path.write_text(tomli_w.dumps(raw))
     command = [sys.executable, "-m", "axlewatch", "worker", "--fast", "--backend", backend.url]
-    command += ["--api-key", backend.key, "--queue-dir", str(folder / "e2e"), str(fleet_path)]
+    command += ["--api-key", key, "--queue-dir", str(folder / "e2e"), str(fleet_path)]
     started = time.perf_counter()
     result = subprocess.run(command, capture_output=True, text=True)
     if result.returncode != 0:
@@ -155,11 +135,13 @@ def main() -> None:
     )
     with tempfile.TemporaryDirectory() as tmp:
         folder = Path(tmp)
-        backend = Backend(folder)
+        database = f"sqlite:///{folder / 'bench.db'}"
+        backend = BackendProcess(database, folder, workers=1).start()
+        key = create_key(database, "ingest", "bench")
         try:
-            rate = bench_delivery(backend, folder, args.posts)
+            rate = bench_delivery(backend, key, folder, args.posts)
             print(f"delivery, 1 s windows (25 600 float32) to SQLite backend: {rate:.1f} windows/s")
-            e2e, sent = bench_end_to_end(backend, folder, args.run_s)
+            e2e, sent = bench_end_to_end(backend, key, folder, args.run_s)
             print(
                 f"end to end, worker --fast, 2 one-car trains, {args.run_s:.0f} s of run: "
                 f"{sent} windows, {e2e:.2f} axlebox windows/s "
