@@ -101,7 +101,13 @@ def test_trend_csv_has_one_row_per_window(
     assert response.headers["content-type"].startswith("text/csv")
     rows = list(csv.DictReader(io.StringIO(response.text)))
     assert [r["window_id"] for r in rows] == history
-    assert {"feature_rms", "bpfo_score", "bpfo_threshold", "speed_kmh"} <= set(rows[0])
+    assert {
+        "feature_rms",
+        "bpfo_score",
+        "bpfo_threshold",
+        "bpfo_warning_threshold",
+        "speed_kmh",
+    } <= set(rows[0])
     assert rows[6]["status"] == "alarm" and rows[6]["fault"] == "outer"
     assert float(rows[6]["bpfo_score"]) > float(rows[6]["bpfo_threshold"])
 

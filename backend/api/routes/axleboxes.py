@@ -158,7 +158,8 @@ def _csv_rows(points: list[dict[str, Any]]) -> Iterator[str]:
         "confidence",
     ]
     head += [f"feature_{n}" for n in features]
-    head += [f"{n}_{part}" for n in indicators for part in ("score", "threshold")]
+    parts = ("score", "threshold", "warning_threshold")
+    head += [f"{n}_{part}" for n in indicators for part in parts]
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(head)
@@ -168,7 +169,7 @@ def _csv_rows(points: list[dict[str, Any]]) -> Iterator[str]:
         row += [p["features"].get(n, "") for n in features]
         for n in indicators:
             ind = p["indicators"].get(n)
-            row += [ind["score"], ind["threshold"]] if ind else ["", ""]
+            row += [ind[part] for part in parts] if ind else [""] * len(parts)
         writer.writerow(row)
         if buffer.tell() > 64 * 1024:
             yield buffer.getvalue()
