@@ -70,7 +70,7 @@ def profile_us(scenario: str, calls: int = 20_000) -> dict[str, float]:
     """CPU µs per call of each part of one force evaluation (compiled loops)."""
     from simulator import Simulation, load_scenario
     from simulator import forces as F
-    from simulator.run import IRREGULARITY_STEP_M
+    from simulator.track.profile import FINE_STEP_M
     from simulator.vehicle.suspension import add_suspension_forces
 
     sim = Simulation(load_scenario(scenario))
@@ -79,7 +79,7 @@ def profile_us(scenario: str, calls: int = 20_000) -> dict[str, float]:
     f = np.zeros_like(x)
     out = np.zeros_like(x)
     wheel = np.zeros(16)
-    irr = (sim._irr, sim._irr_x0, IRREGULARITY_STEP_M)
+    irr = (sim._irr, sim._irr_x0, FINE_STEP_M)
 
     @numba.njit
     def whole(m, x, v, irr, x0, dx, sc, wheel, out, n):

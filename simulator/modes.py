@@ -19,7 +19,8 @@ import numpy as np
 import scipy.linalg
 
 from simulator.equilibrium import force_jacobian
-from simulator.run import IRREGULARITY_STEP_M, Simulation
+from simulator.run import Simulation
+from simulator.track.profile import FINE_STEP_M
 from simulator.vehicle.bodies import PITCH, Z
 
 
@@ -80,7 +81,7 @@ def stiffness_matrix(sim: Simulation, columns: np.ndarray) -> np.ndarray:
         0.0,
         sim._irr,
         sim._irr_x0,
-        IRREGULARITY_STEP_M,
+        FINE_STEP_M,
         columns,
         step,
         False,

@@ -37,7 +37,6 @@ from simulator.transmission.motor_torque import running_resistance_n
 from simulator.vehicle.bodies import AXLEBOX_NAMES
 
 KMH = 1 / 3.6
-IRREGULARITY_STEP_M = FINE_STEP_M  # the grid the kernel reads the rail profiles from
 NOISE_STREAM = 7  # the sensor noise's seed is (scenario seed, this)
 BACKGROUND_STREAM = 11  # the high-frequency background's seed is (scenario seed, this)
 IRREGULARITY_MARGIN_M = 15.0  # beyond the outer wheelsets (±10 m) and their motion
@@ -180,7 +179,7 @@ class Simulation:
         self._spin_sum = np.zeros(4)
         self._grid_for(0.0, 0.0)
         self.x = static_equilibrium(
-            self.assembled, self._scratch, 0.0, self._irr, self._irr_x0, IRREGULARITY_STEP_M
+            self.assembled, self._scratch, 0.0, self._irr, self._irr_x0, FINE_STEP_M
         )
         self.v = np.zeros_like(self.x)
         speed0 = self._profile[1][0]
@@ -204,7 +203,7 @@ class Simulation:
 
     def _grid_for(self, x_start_m: float, x_end_m: float) -> None:
         x0 = x_start_m - IRREGULARITY_MARGIN_M
-        n = math.ceil((x_end_m - x0 + IRREGULARITY_MARGIN_M) / IRREGULARITY_STEP_M) + 4
+        n = math.ceil((x_end_m - x0 + IRREGULARITY_MARGIN_M) / FINE_STEP_M) + 4
         self._irr = rail_profiles_m(self._irregularity, self._roughness, x0, n)
         self._irr_x0 = x0
 
@@ -220,7 +219,7 @@ class Simulation:
             acc_ref,
             self._irr,
             self._irr_x0,
-            IRREGULARITY_STEP_M,
+            FINE_STEP_M,
             self._scratch,
             self._wheel,
             self.a,
@@ -291,7 +290,7 @@ class Simulation:
             *self._profile,
             self._irr,
             self._irr_x0,
-            IRREGULARITY_STEP_M,
+            FINE_STEP_M,
             self._taps,
             self._ring,
             self._wheel,

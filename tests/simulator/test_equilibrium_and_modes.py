@@ -14,7 +14,7 @@ from simulator.bearing.tapered_roller import COS_ALPHA, bearing_force
 from simulator.equilibrium import forces_n, static_equilibrium, weight_carrying_dofs
 from simulator.modes import ModalAnalysis, modal_analysis, zhai_amplification, zhai_stability_limit
 from simulator.parameters import GRAVITY_M_S2
-from simulator.run import IRREGULARITY_STEP_M
+from simulator.track.profile import FINE_STEP_M
 from simulator.transmission.parameters import TransmissionLayout, TransmissionParameters
 from simulator.vehicle.suspension import hanger_load_n
 from tests.simulator.helpers import fra, smooth
@@ -36,7 +36,7 @@ def weight_n(sim: Simulation) -> float:
 
 def static_state(sim: Simulation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(x, generalised forces, wheel forces) at the static equilibrium of ``sim``'s model."""
-    args = (sim._scratch, 0.0, sim._irr, sim._irr_x0, IRREGULARITY_STEP_M)
+    args = (sim._scratch, 0.0, sim._irr, sim._irr_x0, FINE_STEP_M)
     x = static_equilibrium(sim.assembled, *args)
     forces, wheel = forces_n(
         sim.assembled,
@@ -47,7 +47,7 @@ def static_state(sim: Simulation) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         0.0,
         sim._irr,
         sim._irr_x0,
-        IRREGULARITY_STEP_M,
+        FINE_STEP_M,
     )
     return x, forces, wheel
 
