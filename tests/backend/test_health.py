@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+from collections.abc import Callable
 
 import pytest
 from fastapi.testclient import TestClient
@@ -15,13 +16,18 @@ POLICY = HysteresisPolicy(n=3, m=4, k=6)
 BOX = "T01-C1-B1-A1-L"
 
 
-def run(flags: list[bool], policy: HysteresisPolicy = POLICY) -> list[bool]:
-    """Active state after each window of ``flags`` (oldest first)."""
+def states_after(flags: list[bool], step: Callable[[list[bool], bool], bool]) -> list[bool]:
+    """State after each window of ``flags`` (oldest first), ``step(newest_first, active)``."""
     active, states = False, []
     for i in range(len(flags)):
-        active = next_active(flags[i::-1], active, policy)
+        active = step(flags[i::-1], active)
         states.append(active)
     return states
+
+
+def run(flags: list[bool], policy: HysteresisPolicy = POLICY) -> list[bool]:
+    """Alarm state after each window of ``flags`` (oldest first)."""
+    return states_after(flags, lambda recent, active: next_active(recent, active, policy))
 
 
 def test_hysteresis_raises_after_n_consecutive_and_clears_the_same_way() -> None:
@@ -57,11 +63,7 @@ WARNING = WarningPolicy(m=3, k=6)
 
 def run_warning(flags: list[bool], policy: WarningPolicy = WARNING) -> list[bool]:
     """Warning state after each window of ``flags`` (oldest first)."""
-    active, states = False, []
-    for i in range(len(flags)):
-        active = next_warning(flags[i::-1], active, policy)
-        states.append(active)
-    return states
+    return states_after(flags, lambda recent, active: next_warning(recent, active, policy))
 
 
 def test_warning_rises_on_sporadic_evidence_before_an_alarm_would() -> None:
