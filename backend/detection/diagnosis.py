@@ -151,9 +151,10 @@ def _validate(
         raise DetectionError(f"the window must be one-dimensional, got shape {signal.shape}")
     if signal.size == 0:
         raise DetectionError("the window is empty")
-    with np.errstate(over="ignore", invalid="ignore"):
-        mean = float(signal.mean())
-    if not math.isfinite(mean):  # a NaN or infinite sample makes the mean so: one pass, not two
+    # einsum sums without floating-point warnings; a NaN or infinite sample makes the mean
+    # non-finite: one pass, not two
+    mean = float(np.einsum("i->", signal)) / signal.size
+    if not math.isfinite(mean):
         bad = int(np.count_nonzero(~np.isfinite(signal)))
         if bad:
             raise DetectionError(f"the window holds {bad} NaN or infinite sample(s)")
@@ -250,9 +251,10 @@ def diagnose(
     fs, shaft_hz = float(fs), float(shaft_hz)
     n = signal.size
     duration = n / fs
-    signal = signal - mean
-    taper = end_taper(n)
-    tapered = sfft.rfft(signal * taper)
+    signal = signal - mean  # a copy of the caller's window, tapered in place below
+    features = time_features(signal, centred=True)
+    signal *= end_taper(n)
+    tapered = sfft.rfft(signal)
     f_top = highest_tested_hz(orders, shaft_hz, config.n_harmonics)
     if config.prewhiten:
         searched = band_bins(config.band_hz or wide_band_hz(f_top, fs), n, fs)
@@ -283,7 +285,6 @@ def diagnose(
     _, source, band_kurtosis = candidates[chosen]
     status, fault, confidence = _decide(indicators)
 
-    features = time_features(signal)
     features.update(time_features(band_passed_interior(tapered, k1, k2, n), prefix="band_"))
 
     magnitude = np.abs(tapered)
@@ -332,16 +333,17 @@ def _candidate_bands(
     return [(band, "kurtogram", kurt) for _, band, kurt in ranked] + [wide]
 
 
-def _families(orders: FaultOrders, shaft_hz: float, n_harmonics: int) -> list[LineFamily]:
+@functools.lru_cache(maxsize=64)
+def _families(orders: FaultOrders, shaft_hz: float, n_harmonics: int) -> tuple[LineFamily, ...]:
     """Lines tested: harmonics of BPFO, FTF, BSF (to 2H: ball faults show 2 x BSF) and of
-    BPFI with its +- shaft-rate sidebands."""
+    BPFI with its +- shaft-rate sidebands (cached: windows at one speed share them)."""
     h = tuple(range(1, n_harmonics + 1))
-    return [
+    return (
         LineFamily("bpfo", orders.bpfo * shaft_hz, h, (0,)),
         LineFamily("bpfi", orders.bpfi * shaft_hz, h, (-1, 0, 1)),
         LineFamily("ftf", orders.ftf * shaft_hz, h, (0,)),
         LineFamily("bsf", orders.bsf * shaft_hz, tuple(range(1, 2 * len(h) + 1)), (0,)),
-    ]
+    )
 
 
 def _decide(

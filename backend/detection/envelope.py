@@ -52,9 +52,9 @@ def band_bins(band_hz: tuple[float, float], n_samples: int, fs: float) -> tuple[
 
 
 def band_pass(spectrum: np.ndarray, k1: int, k2: int, n_samples: int) -> np.ndarray:
-    """Real band-passed signal: inverse rfft of the spectrum with bins outside [k1, k2) zeroed
-    (in the spectrum's precision)."""
-    masked = np.zeros(spectrum.size, dtype=spectrum.dtype)
+    """Real band-passed signal in single precision: inverse rfft of the spectrum with bins
+    outside [k1, k2) zeroed (float32 is ample for the band's statistics)."""
+    masked = np.zeros(spectrum.size, dtype=np.complex64)
     masked[k1:k2] = spectrum[k1:k2]
     return sfft.irfft(masked, n_samples, overwrite_x=True)
 

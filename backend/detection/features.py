@@ -9,19 +9,25 @@ import numpy as np
 FEATURE_NAMES = ("rms", "peak", "peak_to_peak", "crest_factor", "kurtosis", "skewness")
 
 
-def time_features(x: np.ndarray, prefix: str = "") -> dict[str, float]:
+def time_features(x: np.ndarray, prefix: str = "", centred: bool = False) -> dict[str, float]:
     """RMS, peak, peak-to-peak, crest factor, kurtosis and skewness of ``x`` (in x's units).
 
     rms = sqrt(mean(x^2)); peak = max|x|; crest factor = peak / rms;
     kurtosis = m4 / m2^2 (3 for a Gaussian, not the excess); skewness = m3 / m2^1.5,
     with m_k the k-th central moment. A constant window gives kurtosis 3 and skewness 0.
+    ``centred=True`` says the caller has already removed the mean (a pass fewer).
     """
     # einsum, not np.dot: no BLAS threads that stall on a busy machine
-    x = np.asarray(x, dtype=float)
+    x = np.asarray(x)
+    if x.dtype != np.float32:  # float32 stays so (sums are pairwise or vectorised)
+        x = x.astype(float, copy=False)
     hi = float(np.maximum.reduce(x))
     lo = float(np.minimum.reduce(x))
-    mean = float(np.add.reduce(x)) / x.size
-    c = x - mean
+    if centred:
+        mean, c = 0.0, x
+    else:
+        mean = float(np.add.reduce(x)) / x.size
+        c = x - mean
     c2 = c * c
     m2 = float(np.add.reduce(c2)) / x.size
     rms = math.sqrt(m2 + mean * mean)

@@ -59,7 +59,7 @@ LOG_FACTORIAL = np.array([math.lgamma(i + 1.0) for i in range(256)])
 SIDEBAND_SHIFTS = np.array([-1.0, 0.0, 1.0])
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)  # not frozen: a frozen dataclass takes 4x as long to build
 class HarmonicPeak:
     """One tested line of the best comb.
 
@@ -78,7 +78,7 @@ class HarmonicPeak:
     shared: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class Indicator:
     """Evidence for one defect frequency in the squared envelope spectrum.
 
@@ -387,12 +387,12 @@ class CombScan:
 
 
 def scan(
-    ses: EnvelopeSpectra, families: list[LineFamily], shaft_hz: float, slip: float
+    ses: EnvelopeSpectra, families: tuple[LineFamily, ...], shaft_hz: float, slip: float
 ) -> CombScan:
     """Evidence of every line of every candidate comb in every band (module docstring)."""
     power = ses.power
     step = float(ses.frequency_hz[1])
-    layout = comb_layout(tuple(families), shaft_hz, step, slip, power.shape[1])
+    layout = comb_layout(families, shaft_hz, step, slip, power.shape[1])
     bands = band_lines(layout, tuple(ses.lengths.tolist()), power.shape[1])
     # a full sort of these short rows is faster than np.partition, and gives the same median
     floors = np.sort(np.take(power, bands.floor_index), axis=2)[:, :, layout.reach]

@@ -15,6 +15,7 @@ The number of rows does not change the frequencies (each row has the same kinema
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -81,18 +82,24 @@ class BearingGeometry:
 
     def orders(self) -> FaultOrders:
         """FTF, BSF, BPFO and BPFI as orders of the shaft rate (equations in the module doc)."""
-        r = self.element_diameter_m / self.pitch_diameter_m * math.cos(self.contact_angle_rad)
-        z = self.n_elements
-        return FaultOrders(
-            bpfo=z / 2 * (1 - r),
-            bpfi=z / 2 * (1 + r),
-            ftf=(1 - r) / 2,
-            bsf=self.pitch_diameter_m / (2 * self.element_diameter_m) * (1 - r * r),
-        )
+        return _geometry_orders(self)
 
     def frequencies_hz(self, shaft_hz: float) -> dict[str, float]:
         """Shaft rate and defect frequencies in Hz for a shaft turning at ``shaft_hz``."""
         return self.orders().frequencies_hz(shaft_hz)
+
+
+@functools.lru_cache(maxsize=64)
+def _geometry_orders(g: BearingGeometry) -> FaultOrders:
+    """``BearingGeometry.orders``, cached (every window of a bearing asks for them)."""
+    r = g.element_diameter_m / g.pitch_diameter_m * math.cos(g.contact_angle_rad)
+    z = g.n_elements
+    return FaultOrders(
+        bpfo=z / 2 * (1 - r),
+        bpfi=z / 2 * (1 + r),
+        ftf=(1 - r) / 2,
+        bsf=g.pitch_diameter_m / (2 * g.element_diameter_m) * (1 - r * r),
+    )
 
 
 def shaft_rate_hz(speed_kmh: float, wheel_radius_m: float) -> float:
