@@ -1,15 +1,17 @@
-"""Ingestion load on loopback: windows/s and latency of ``POST /api/v1/windows`` next to the
-time ``diagnose`` alone takes per window, measured in the same run.
+"""Ingestion load on loopback: windows/s and latency of ``POST /api/v1/windows`` (and of
+``POST /api/v1/windows/batch``) next to the time ``diagnose`` alone takes per window, measured
+in the same run.
 
-For each database (SQLite, PostgreSQL) and encoding (binary, JSON), ``axlewatch serve`` runs
-in a subprocess and concurrent clients send 1 s windows at 25.6 kHz (bounded by count and
-time). Besides throughput and p50/p99 latency, the CPU time per window of the server
-processes and of the PostgreSQL processes working for it (its connections, tagged with
-``APPLICATION_NAME``, and the WAL writer, checkpointer and background writer) is read from
-/proc, so the HTTP + database overhead per window is
-``server CPU + PostgreSQL CPU per window - diagnose alone``. The ingestion service is also
-timed in this process without HTTP, one window at a time, with the part of it spent in the
-diagnosis.
+For each database (SQLite, PostgreSQL) and encoding (binary, binary batches of a car's 8
+windows, JSON), ``axlewatch serve`` runs in a subprocess and concurrent clients send 1 s
+windows at 25.6 kHz (bounded by count and time), after every bearing's baseline has learned
+(its first windows; ``--learning`` measures during that phase instead). Besides throughput
+and p50/p99 latency per request, the CPU time per window of the server processes and of the
+PostgreSQL processes working for it (its connections, tagged with ``APPLICATION_NAME``, and
+the WAL writer, checkpointer and background writer) is read from /proc, so the HTTP +
+database overhead per window is ``server CPU + PostgreSQL CPU per window - diagnose alone``.
+The ingestion service is also timed in this process without HTTP, one window at a time, with
+the part of it spent in the diagnosis.
 
 Run: ``.venv/bin/python bench/bench_ingest.py [--windows 300] [--clients 8] [--workers 2]``.
 """
@@ -22,6 +24,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")  # one core per diagnosis, here an
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import argparse
+import itertools
 import json
 import sys
 import tempfile
@@ -156,54 +159,85 @@ def run_load(
     time_limit_s: float,
     pgid: int,
     postgres: bool,
+    batch_size: int = 8,
 ) -> dict[str, float]:
-    """Send ``n`` windows from ``clients`` threads; throughput, latency, server CPU and (with
-    ``postgres``) the CPU of the server's PostgreSQL processes."""
+    """Send ``n`` windows from ``clients`` threads (encoding "batch": ``batch_size`` windows
+    per request, the axleboxes of one car); throughput, latency per request, server CPU and
+    (with ``postgres``) the CPU of the server's PostgreSQL processes."""
     slots = boxes()
     json_samples = [json.dumps(x.astype(float).tolist()) for x in windows]
     counter = iter(range(n))
     lock = threading.Lock()
-    latencies: list[float] = []
+    latencies: list[float] = []  # per request
     failures: list[str] = []
+    done = [0]  # windows stored
     deadline = time.monotonic() + time_limit_s
+
+    def meta_of(i: int) -> dict[str, Any]:
+        return {
+            "window_id": str(uuid.uuid4()),
+            "axlebox_id": slots[i % len(slots)],
+            "recorded_at": (T0 + timedelta(seconds=i)).isoformat(),
+            "sample_rate_hz": FS_HZ,
+            "speed_kmh": SPEED_KMH,
+            "unit": "m/s2",
+        }
+
+    def post(client: httpx.Client, indices: list[int]) -> tuple[int, str]:
+        """Send windows ``indices``; (windows stored, failure text or "")."""
+        metas = [meta_of(i) for i in indices]
+        k = indices[0] % len(windows)
+        if encoding == "batch":
+            header = json.dumps(
+                {"windows": [{**m, "n_samples": int(FS_HZ)} for m in metas]}
+            ).encode()
+            samples = b"".join(windows[i % len(windows)].tobytes() for i in indices)
+            response = client.post(
+                "/api/v1/windows/batch",
+                content=len(header).to_bytes(4, "little") + header + samples,
+                headers={"Content-Type": "application/octet-stream"},
+            )
+            if response.status_code != 200:
+                return 0, f"{response.status_code} {response.text[:200]}"
+            codes = [r["status_code"] for r in response.json()["results"]]
+            bad = [c for c in codes if c != 201]
+            return len(codes) - len(bad), f"per-window {bad}" if bad else ""
+        if encoding == "binary":
+            response = client.post(
+                "/api/v1/windows",
+                params=metas[0],
+                content=windows[k].tobytes(),
+                headers={"Content-Type": "application/octet-stream"},
+            )
+        else:
+            body = json.dumps(metas[0])[:-1] + ', "samples": ' + json_samples[k] + "}"
+            response = client.post(
+                "/api/v1/windows",
+                content=body.encode(),
+                headers={"Content-Type": "application/json"},
+            )
+        if response.status_code != 201:
+            return 0, f"{response.status_code} {response.text[:200]}"
+        return 1, ""
+
+    size = batch_size if encoding == "batch" else 1
 
     def client_loop() -> None:
         with httpx.Client(base_url=url, headers={"X-API-Key": key}, timeout=60) as client:
             while time.monotonic() < deadline:
                 with lock:
-                    i = next(counter, None)
-                if i is None:
+                    indices = list(itertools.islice(counter, size))
+                if not indices:
                     return
-                meta = {
-                    "window_id": str(uuid.uuid4()),
-                    "axlebox_id": slots[i % len(slots)],
-                    "recorded_at": (T0 + timedelta(seconds=i)).isoformat(),
-                    "sample_rate_hz": FS_HZ,
-                    "speed_kmh": SPEED_KMH,
-                    "unit": "m/s2",
-                }
-                k = i % len(windows)
                 t = time.perf_counter()
-                if encoding == "binary":
-                    response = client.post(
-                        "/api/v1/windows",
-                        params=meta,
-                        content=windows[k].tobytes(),
-                        headers={"Content-Type": "application/octet-stream"},
-                    )
-                else:
-                    body = json.dumps(meta)[:-1] + ', "samples": ' + json_samples[k] + "}"
-                    response = client.post(
-                        "/api/v1/windows",
-                        content=body.encode(),
-                        headers={"Content-Type": "application/json"},
-                    )
+                stored, failure = post(client, indices)
                 elapsed = time.perf_counter() - t
                 with lock:
-                    if response.status_code == 201:
-                        latencies.append(elapsed)
+                    if failure:
+                        failures.append(failure)
                     else:
-                        failures.append(f"{response.status_code} {response.text[:200]}")
+                        latencies.append(elapsed)
+                        done[0] += stored
 
     threads = [threading.Thread(target=client_loop) for _ in range(clients)]
     server_before, postgres_before = cpu_s(pgid)
@@ -219,19 +253,18 @@ def run_load(
     pids = server_postgres_pids() if postgres else set()
     if failures:
         raise RuntimeError(f"{len(failures)} failed requests, e.g. {failures[0]}")
-    done = len(latencies)
     return {
-        "windows": done,
-        "rate": done / wall,
+        "windows": done[0],
+        "rate": done[0] / wall,
         "p50_ms": float(np.percentile(latencies, 50) * 1e3),
         "p99_ms": float(np.percentile(latencies, 99) * 1e3),
-        "server_cpu_ms": (server_after - server_before) / done * 1e3,
+        "server_cpu_ms": (server_after - server_before) / done[0] * 1e3,
         "postgres_cpu_ms": sum(
             postgres_after.get(pid, 0.0) - postgres_before.get(pid, 0.0) for pid in pids
         )
-        / done
+        / done[0]
         * 1e3,
-        "client_cpu_ms": client / done * 1e3,
+        "client_cpu_ms": client / done[0] * 1e3,
     }
 
 
@@ -306,7 +339,20 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                 response.raise_for_status()
                 assert server.process is not None
                 rows = []
-                for encoding in args.encodings:
+                if not args.learning:  # past every bearing's baseline learning: steady state
+                    learn = HealthPolicy().baseline_windows * len(boxes())
+                    run_load(
+                        server.url,
+                        ingest_key,
+                        "batch",
+                        windows,
+                        learn,
+                        args.clients,
+                        args.time_limit,
+                        server.process.pid,
+                        kind == "postgresql",
+                    )
+                for _, encoding in itertools.product(range(args.repeats), args.encodings):
                     run_load(
                         server.url,
                         ingest_key,
@@ -317,7 +363,9 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                         args.time_limit,
                         server.process.pid,
                         kind == "postgresql",
+                        args.batch_size,
                     )  # warm-up
+                    before = diagnose_ms(windows)
                     result = run_load(
                         server.url,
                         ingest_key,
@@ -328,8 +376,19 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                         args.time_limit,
                         server.process.pid,
                         kind == "postgresql",
+                        args.batch_size,
                     )
-                    rows.append({"database": kind, "encoding": encoding, **result})
+                    # the machine's speed drifts (a shared VM): diagnose alone is timed right
+                    # before and right after the load, and the two averaged
+                    diagnose_alone = (before + diagnose_ms(windows)) / 2
+                    rows.append(
+                        {
+                            "database": kind,
+                            "encoding": encoding,
+                            "diagnose_ms": diagnose_alone,
+                            **result,
+                        }
+                    )
             finally:
                 server.stop()
             service, in_place = in_process_ms(database_url, windows)
@@ -351,38 +410,73 @@ def main() -> None:
         "--databases", nargs="+", default=["postgresql", "sqlite"], choices=["sqlite", "postgresql"]
     )
     parser.add_argument(
-        "--encodings", nargs="+", default=["binary", "json"], choices=["binary", "json"]
+        "--encodings",
+        nargs="+",
+        default=["binary", "batch", "json"],
+        choices=["binary", "batch", "json"],
+        help="binary and json: one window per request; batch: binary batches of --batch-size",
+    )
+    parser.add_argument(
+        "--batch-size", type=int, default=8, help="windows per batch request (a car's 8 boxes)"
+    )
+    parser.add_argument(
+        "--repeats", type=int, default=1, help="runs of each encoding, taking turns"
+    )
+    parser.add_argument(
+        "--learning",
+        action="store_true",
+        help="measure while the bearings' baselines learn (their first windows) instead of "
+        "after them, in steady state",
     )
     args = parser.parse_args()
     windows = signals(16)
     rows = [row for kind in args.databases for row in bench_database(kind, args, windows)]
-    t_diag = diagnose_ms(windows * 2)
     cores = os.cpu_count() or 1
     print(
         f"{cores} cores, {args.workers} workers, {args.clients} clients, 1 s windows at "
-        f"{FS_HZ:g} Hz ({int(FS_HZ)} samples); diagnose alone: {t_diag:.1f} ms/window "
-        f"= {cores * 1e3 / t_diag:.0f} windows/s on {cores} cores at most"
+        f"{FS_HZ:g} Hz ({int(FS_HZ)} samples), "
+        + ("while the baselines learn" if args.learning else "baselines learned (steady state)")
     )
     print(
         "CPU per window in ms; overhead = server + PostgreSQL CPU - diagnose alone "
-        "(HTTP, validation, storage, health); the clients run on the same cores."
+        "(HTTP, validation, storage, health), diagnose alone timed just before and after each "
+        "run; the clients run on the same cores; batch: latency per request of "
+        f"{args.batch_size} windows."
     )
     print(
         "| database | encoding | windows | windows/s | p50 ms | p99 ms | server CPU "
-        "| PostgreSQL CPU | client CPU | overhead | overhead / diagnose "
+        "| PostgreSQL CPU | client CPU | diagnose alone | overhead | overhead / diagnose "
         "| service alone (no HTTP, serial) | of which diagnose |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for r in rows:
         postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
+        t_diag = r["diagnose_ms"]
         overhead = r["server_cpu_ms"] + postgres - t_diag
         print(
             f"| {r['database']} | {r['encoding']} | {r['windows']} | {r['rate']:.1f} "
             f"| {r['p50_ms']:.0f} | {r['p99_ms']:.0f} | {r['server_cpu_ms']:.1f} "
-            f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {overhead:.1f} "
+            f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {t_diag:.1f} | {overhead:.1f} "
             f"| {overhead / t_diag:.2f} | {r['service_cpu_ms']:.1f} "
             f"| {r['service_diagnose_ms']:.1f} |"
         )
+    if args.repeats > 1:
+        print(f"\nMedian and range over {args.repeats} runs of overhead / diagnose:")
+        for (database, encoding), ratios in ratios_by_case(rows).items():
+            print(
+                f"- {database}, {encoding}: {np.median(ratios):.2f} "
+                f"({min(ratios):.2f}-{max(ratios):.2f})"
+            )
+
+
+def ratios_by_case(rows: list[dict]) -> dict[tuple[str, str], list[float]]:
+    """Overhead / diagnose alone of each run, by (database, encoding)."""
+    out: dict[tuple[str, str], list[float]] = {}
+    for r in rows:
+        postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
+        ratio = (r["server_cpu_ms"] + postgres - r["diagnose_ms"]) / r["diagnose_ms"]
+        out.setdefault((r["database"], r["encoding"]), []).append(ratio)
+    return out
 
 
 if __name__ == "__main__":

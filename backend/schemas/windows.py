@@ -165,3 +165,57 @@ def json_body_schema() -> dict[str, Any]:
             },
         },
     }
+
+
+class BatchIn(BaseModel):
+    """Several windows as JSON (at most ``MAX_BATCH_WINDOWS``)."""
+
+    model_config = ConfigDict(extra="forbid")
+
+    windows: list[WindowIn]
+
+
+class ErrorOut(BaseModel):
+    """The common error shape's content (``{"error": ...}`` of every error response)."""
+
+    status: int
+    code: str
+    message: str
+    details: list[dict[str, str]]
+
+
+class BatchItem(BaseModel):
+    """One window of a batch: what ``POST /api/v1/windows`` would have answered for it."""
+
+    index: int = Field(description="position of the window in the request, from 0")
+    status_code: int = Field(
+        description="201 diagnosed and stored, 200 stored before (nothing written), 202 queued, "
+        "or the error's status (404 unknown axlebox, 409 window_id used for other content, "
+        "422 invalid window)"
+    )
+    window: IngestResult | QueuedResult | None = None
+    error: ErrorOut | None = None
+
+
+class BatchResult(BaseModel):
+    results: list[BatchItem]
+
+
+def batch_body_schema(max_windows: int) -> dict[str, Any]:
+    """OpenAPI request body of ``POST /windows/batch``: JSON or the framed binary encoding."""
+    example = {"windows": [WINDOW_EXAMPLE]}
+    return {
+        "required": True,
+        "content": {
+            "application/json": {"schema": BatchIn.model_json_schema(), "example": example},
+            "application/octet-stream": {
+                "schema": {"type": "string", "format": "binary"},
+                "description": (
+                    "u32 little-endian header length H, H bytes of UTF-8 JSON header "
+                    '{"windows": [{<window metadata as for POST /windows>, "n_samples": n}, '
+                    "...]}, then the samples of each window in that order as little-endian "
+                    f"float32; 1 to {max_windows} windows"
+                ),
+            },
+        },
+    }

@@ -8,8 +8,10 @@ noise only the top plane (sign and the high exponent bits, ~2.6 bits of entropy)
 the three mantissa planes hold 7.5-8 bits per byte, where Huffman coding only costs time.
 Coding the top plane alone keeps 83-84 % of the bytes at about 6 µs per 1000 samples, the
 size of coding all four at a quarter of the time. Frequency axes (grids of few mantissa
-bits) shrink in every plane, so they are coded whole. Blobs of all four planes coded (the
-first format) decode by the same rule.
+bits) shrink in every plane, but only by 15 % more when coded whole (5.0 instead of 5.9 kB for
+a stored spectrum's 1 828 frequencies) at 3.4 times the time (57 instead of 17 µs), so the
+ingestion codes their top plane only too. Blobs of all four planes coded (the first format,
+and frequency axes until December 2026) decode by the same rule.
 """
 
 from __future__ import annotations

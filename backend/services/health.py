@@ -92,12 +92,16 @@ class OpenAlarm:
 
 
 # Statements built once: building and hashing a statement costs more than running it.
+# The health rows of a batch, locked in axlebox order (so that concurrent batches cannot
+# deadlock), each with the bearings its windows were diagnosed on.
 LOCK_HEALTH = (
     select(
+        HEALTH.c.axlebox_id,
         HEALTH.c.state,
         HEALTH.c.warning_active,
         HEALTH.c.recent,
         HEALTH.c.last_window_at,
+        BEARINGS.c.id,
         BEARINGS.c.removed_at,
         BEARINGS.c.baseline_n,
         BEARINGS.c.baseline_statistics,
@@ -105,8 +109,12 @@ LOCK_HEALTH = (
     )
     .select_from(HEALTH)
     .join(AXLEBOXES, AXLEBOXES.c.id == HEALTH.c.axlebox_id)
-    .join(BEARINGS, BEARINGS.c.id == bindparam("bearing_id"))
-    .where(HEALTH.c.axlebox_id == bindparam("axlebox_id"))
+    .join(BEARINGS, BEARINGS.c.axlebox_id == HEALTH.c.axlebox_id)
+    .where(
+        HEALTH.c.axlebox_id.in_(bindparam("axlebox_ids", expanding=True)),
+        BEARINGS.c.id.in_(bindparam("bearing_ids", expanding=True)),
+    )
+    .order_by(HEALTH.c.axlebox_id)
     .with_for_update(of=HEALTH)
 )
 OPEN_ALARMS = select(ALARMS.c.fault, ALARMS.c.id, ALARMS.c.n_windows, ALARMS.c.evidence).where(
@@ -171,39 +179,116 @@ def _next_alarm(
     return alarm
 
 
+@dataclass
+class _Health:
+    """A locked health row as the windows of one transaction fold into it."""
+
+    state: str
+    warning_active: bool
+    recent: list[list[Any]]
+    last_window_at: Any
+    train_id: str
+    locked_state: str
+    open_alarms: dict[str, OpenAlarm] | None = None  # read on first use
+    values: dict[str, Any] = field(default_factory=dict)  # columns to write
+
+
+@dataclass
+class _Bearing:
+    """A bearing's baseline as the windows of one transaction fold into it."""
+
+    removed_at: Any
+    baseline_n: int
+    baseline_statistics: dict[str, Any]
+    values: dict[str, Any] = field(default_factory=dict)
+
+
 def update_health(
     connection: Connection, window: Window, record: DiagnosisRecord, policy: HealthPolicy
 ) -> tuple[str, list[int]]:
-    """Fold one newly stored diagnosis into baseline, alarms and health state.
+    """Fold one newly stored diagnosis into baseline, alarms and health state: see
+    :func:`update_health_many`. Returns the axlebox's health state and its open alarms' ids."""
+    return update_health_many(connection, [(window, record)], policy)[0]
 
-    Returns the axlebox's health state and the ids of its open alarms. A window of a
+
+def update_health_many(
+    connection: Connection,
+    diagnosed: list[tuple[Window, DiagnosisRecord]],
+    policy: HealthPolicy,
+) -> list[tuple[str, list[int]]]:
+    """Fold newly stored diagnoses, in the order given, into baseline, alarms and health.
+
+    Returns each window's axlebox health state and open alarms' ids after it. A window of a
     bearing that has been replaced meanwhile is stored but changes neither. Core statements
-    (the ingestion hot path): one locking SELECT, the open alarms only while the state is
-    ``alarm``, one UPDATE of the health row, one of the bearing while its baseline learns.
+    (the ingestion hot path): one locking SELECT of all the health rows, the open alarms of an
+    axlebox only while its state is ``alarm``, and for each set of changed columns one UPDATE
+    (executemany) of the health rows and one of the bearings while their baselines learn;
+    alarms are raised, updated and cleared as the windows come.
     """
-    row = connection.execute(
-        LOCK_HEALTH, {"axlebox_id": window.axlebox_id, "bearing_id": window.bearing_id}
-    ).one()
-    open_alarms: dict[str, OpenAlarm] = {}
-    if row.state == "alarm":  # the state is "alarm" exactly while alarms are open
-        rows = connection.execute(OPEN_ALARMS, {"axlebox_id": window.axlebox_id})
-        open_alarms = {fault: OpenAlarm(i, n, evidence) for fault, i, n, evidence in rows}
-    if row.removed_at is not None:
-        return row.state, sorted(a.id for a in open_alarms.values())
+    params = {
+        "axlebox_ids": sorted({w.axlebox_id for w, _ in diagnosed}),
+        "bearing_ids": sorted({w.bearing_id for w, _ in diagnosed}),
+    }
+    healths: dict[str, _Health] = {}
+    bearings: dict[int, _Bearing] = {}
+    for row in connection.execute(LOCK_HEALTH, params):
+        healths.setdefault(
+            row.axlebox_id,
+            _Health(
+                row.state,
+                row.warning_active,
+                row.recent,
+                row.last_window_at,
+                row.train_id,
+                row.state,
+            ),
+        )
+        bearings[row.id] = _Bearing(row.removed_at, row.baseline_n, row.baseline_statistics)
+    out = [
+        _fold(connection, healths[w.axlebox_id], bearings[w.bearing_id], w, r, policy)
+        for w, r in diagnosed
+    ]
+    for health in healths.values():
+        if health.state != health.locked_state:
+            health.values.update(state=health.state, since=utc_now())
+    _update_all(connection, UPDATE_HEALTH, {k: h.values for k, h in healths.items()})
+    _update_all(connection, UPDATE_BEARING, {k: b.values for k, b in bearings.items()})
+    return out
+
+
+def _fold(
+    connection: Connection,
+    health: _Health,
+    bearing: _Bearing,
+    window: Window,
+    record: DiagnosisRecord,
+    policy: HealthPolicy,
+) -> tuple[str, list[int]]:
+    """One window into its locked health row and bearing (in memory; alarms in the database)."""
+    if health.open_alarms is None:
+        health.open_alarms = {}
+        if health.state == "alarm":  # the state is "alarm" exactly while alarms are open
+            rows = connection.execute(OPEN_ALARMS, {"axlebox_id": window.axlebox_id})
+            health.open_alarms = {f: OpenAlarm(i, n, evidence) for f, i, n, evidence in rows}
+    open_alarms = health.open_alarms
+    if bearing.removed_at is not None:
+        return health.state, sorted(a.id for a in open_alarms.values())
     baseline = _baseline_values(
-        row.baseline_n, row.baseline_statistics, record, policy.baseline_windows
+        bearing.baseline_n, bearing.baseline_statistics, record, policy.baseline_windows
     )
     if baseline:
-        connection.execute(UPDATE_BEARING, {"key": window.bearing_id, **baseline})
-    recent = _add_vote(row.recent, window, record, policy.hysteresis.k)
-    votes: list[Vote] = [(v[1], v[2], v[3]) for v in recent]
+        bearing.baseline_n = baseline["baseline_n"]
+        bearing.baseline_statistics = baseline["baseline_statistics"]
+        bearing.values.update(baseline)
+    health.recent = _add_vote(health.recent, window, record, policy.hysteresis.k)
+    votes: list[Vote] = [(v[1], v[2], v[3]) for v in health.recent]
     for fault in FAULT_TYPES:
         alarm = _next_alarm(
             connection,
             open_alarms.pop(fault, None),
             fault,
             votes,
-            row.train_id,
+            health.train_id,
             window,
             record,
             policy.hysteresis,
@@ -211,13 +296,12 @@ def update_health(
         if alarm is not None:
             open_alarms[fault] = alarm
     warnings = [LEVEL[status] >= 1 for _, status, _ in votes]
-    warning_active = next_warning(warnings, row.warning_active, policy.warning)
-    state = "alarm" if open_alarms else "warning" if warning_active else "ok"
-    values: dict[str, Any] = {"recent": recent, "warning_active": warning_active}
-    if state != row.state:
-        values.update(state=state, since=utc_now())
-    if row.last_window_at is None or window.recorded_at >= row.last_window_at:
-        values.update(
+    health.warning_active = next_warning(warnings, health.warning_active, policy.warning)
+    health.state = "alarm" if open_alarms else "warning" if health.warning_active else "ok"
+    health.values.update(recent=health.recent, warning_active=health.warning_active)
+    if health.last_window_at is None or window.recorded_at >= health.last_window_at:
+        health.last_window_at = window.recorded_at
+        health.values.update(
             last_window_id=window.id,
             last_window_at=window.recorded_at,
             last_status=record.status,
@@ -225,8 +309,18 @@ def update_health(
             last_scores=scores_of(record.indicators),
             last_features=record.features,
         )
-    connection.execute(UPDATE_HEALTH, {"key": window.axlebox_id, **values})
-    return state, sorted(a.id for a in open_alarms.values())
+    return health.state, sorted(a.id for a in open_alarms.values())
+
+
+def _update_all(connection: Connection, statement: Any, values: dict[Any, dict[str, Any]]) -> None:
+    """``statement`` (an UPDATE ... WHERE id = :key) for every row with values, one
+    executemany per set of columns."""
+    groups: dict[tuple[str, ...], list[dict[str, Any]]] = {}
+    for key, columns in values.items():
+        if columns:
+            groups.setdefault(tuple(sorted(columns)), []).append({"key": key, **columns})
+    for rows in groups.values():
+        connection.execute(statement, rows if len(rows) > 1 else rows[0])
 
 
 def open_alarm_ids(session: Session, axlebox_id: str) -> list[int]:

@@ -17,7 +17,7 @@ import hashlib
 import json
 import math
 import time
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timedelta
 from typing import Any, cast
@@ -43,7 +43,7 @@ from backend.models import (
     utc_now,
 )
 from backend.schemas.windows import WindowMeta
-from backend.services.codec import FLOAT32_LE, PLANES, encode_float32
+from backend.services.codec import FLOAT32_LE, encode_float32
 from backend.services.health import HealthPolicy, open_alarm_ids, update_health
 
 STANDARD_GRAVITY_M_S2 = 9.80665
@@ -72,7 +72,7 @@ class WindowData:
         return hashlib.sha256(self.samples_m_s2.data).hexdigest()
 
 
-def _pydantic_error(exc: ValidationError, prefix: str = "") -> ApiError:
+def pydantic_error(exc: ValidationError, prefix: str = "") -> ApiError:
     details = [
         {"field": prefix + ".".join(str(p) for p in e["loc"]) or "body", "message": e["msg"]}
         for e in exc.errors()
@@ -111,21 +111,29 @@ def check_window(meta: WindowMeta, samples: np.ndarray, limits: Limits) -> Windo
     return WindowData(meta, stored)
 
 
-def parse_json_window(body: bytes, limits: Limits) -> WindowData:
-    """A window from a JSON body (:class:`WindowIn`).
-
-    Parsed by orjson (25 600 samples: 0.7 ms instead of 4.4 ms); a body it refuses is read
-    again by the standard parser, which takes the NaN and Infinity literals careless clients
-    send, so that they are named as bad samples rather than as bad JSON."""
+def load_json(body: bytes) -> Any:
+    """A JSON body, parsed by orjson (25 600 samples: 0.7 ms instead of 4.4 ms); a body it
+    refuses is read again by the standard parser, which takes the NaN and Infinity literals
+    careless clients send, so that they are named as bad samples rather than as bad JSON."""
     try:
-        parsed = orjson.loads(body)
+        return orjson.loads(body)
     except orjson.JSONDecodeError:
         try:
-            parsed = json.loads(body)
+            return json.loads(body)
         except (UnicodeDecodeError, json.JSONDecodeError) as exc:
             raise invalid("body", f"not valid JSON: {exc}") from exc
+
+
+def parse_json_window(body: bytes, limits: Limits) -> WindowData:
+    """A window from a JSON body (:class:`WindowIn`)."""
+    return window_from_json(load_json(body), limits)
+
+
+def window_from_json(parsed: Any, limits: Limits, what: str = "body") -> WindowData:
+    """A window from a parsed JSON object (:class:`WindowIn`); 422 naming the field."""
     if not isinstance(parsed, dict):
-        raise invalid("body", "must be a JSON object")
+        raise invalid(what, "must be a JSON object")
+    parsed = dict(parsed)
     if "samples" not in parsed:
         raise invalid("samples", "field required")
     try:
@@ -137,7 +145,7 @@ def parse_json_window(body: bytes, limits: Limits) -> WindowData:
     try:
         meta = WindowMeta.model_validate(parsed)
     except ValidationError as exc:
-        raise _pydantic_error(exc) from exc
+        raise pydantic_error(exc) from exc
     return check_window(meta, samples.astype(float), limits)
 
 
@@ -146,7 +154,7 @@ def parse_binary_window(query: Mapping[str, str], body: bytes, limits: Limits) -
     try:
         meta = WindowMeta.model_validate(dict(query))
     except ValidationError as exc:
-        raise _pydantic_error(exc, prefix="query.") from exc
+        raise pydantic_error(exc, prefix="query.") from exc
     if len(body) % 4:
         raise invalid("body", f"length {len(body)} is not a multiple of 4 (float32 samples)")
     return check_window(meta, np.frombuffer(body, dtype=FLOAT32_LE), limits)
@@ -178,16 +186,30 @@ def _insert_into(table: Table) -> Insert:
 def insert_row(connection: Connection, row: Base) -> None:
     """INSERT a fully populated new row with one Core statement, without the ORM unit of work
     (the ingestion hot path); the object stays a transient, read-only record."""
-    table = cast(Table, row.__table__)
-    connection.execute(_insert_into(table), {c.key: getattr(row, c.key) for c in table.columns})
+    insert_rows(connection, [row])
+
+
+def insert_rows(connection: Connection, rows: Sequence[Base]) -> None:
+    """INSERT fully populated new rows of one table in one Core statement (several rows:
+    one multi-row INSERT on PostgreSQL, executemany on SQLite)."""
+    table = cast(Table, rows[0].__table__)
+    params = [{c.key: getattr(row, c.key) for c in table.columns} for row in rows]
+    connection.execute(_insert_into(table), params if len(params) > 1 else params[0])
 
 
 def store_window(
     connection: Connection, data: WindowData, bearing_id: int, shaft_hz: float
 ) -> Window:
     """Step 1: write the window and its compressed raw samples."""
+    window = window_row(data, bearing_id, shaft_hz)
+    insert_row(connection, window)
+    return window
+
+
+def window_row(data: WindowData, bearing_id: int, shaft_hz: float) -> Window:
+    """The row of a new window with its compressed raw samples (not written)."""
     meta = data.meta
-    window = Window(
+    return Window(
         id=str(meta.window_id),
         axlebox_id=meta.axlebox_id,
         bearing_id=bearing_id,
@@ -201,8 +223,6 @@ def store_window(
         samples_sha256=data.sha256,
         samples=encode_float32(data.samples_m_s2),
     )
-    insert_row(connection, window)
-    return window
 
 
 def _finite(values: Mapping[str, float]) -> dict[str, float]:
@@ -251,9 +271,9 @@ def diagnosis_record(window: Window, diagnosis: Diagnosis) -> DiagnosisRecord:
         features=_finite(diagnosis.features),
         fault_frequencies_hz=_finite(diagnosis.fault_frequencies_hz),
         created_at=utc_now(),
-        spectrum_hz=encode_float32(diagnosis.spectrum.frequency_hz, coded=PLANES),
+        spectrum_hz=encode_float32(diagnosis.spectrum.frequency_hz),
         spectrum_amplitude=encode_float32(diagnosis.spectrum.amplitude),
-        envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz, coded=PLANES),
+        envelope_hz=encode_float32(diagnosis.envelope_spectrum.frequency_hz),
         envelope_amplitude=encode_float32(diagnosis.envelope_spectrum.amplitude),
     )
 
@@ -396,9 +416,27 @@ def ingest_window(
         if slots is not None:
             slots.put(box, slot)
     shaft_hz = window_shaft_hz(data.meta, slot)
-    diagnosis = run_detection(
+    diagnosis = diagnose_window(data, slot, shaft_hz)
+    return store_diagnosed(sessions, data, slot, shaft_hz, diagnosis, policy)
+
+
+def diagnose_window(data: WindowData, slot: Slot, shaft_hz: float) -> Diagnosis:
+    """The diagnosis of a validated window on its axlebox's current bearing (422 if refused)."""
+    return run_detection(
         data.samples_m_s2.astype(float), data.meta.sample_rate_hz, shaft_hz, slot.fault_orders
     )
+
+
+def store_diagnosed(
+    sessions: sessionmaker[Session],
+    data: WindowData,
+    slot: Slot,
+    shaft_hz: float,
+    diagnosis: Diagnosis,
+    policy: HealthPolicy,
+) -> tuple[dict[str, Any], bool]:
+    """Both steps for one diagnosed window in one transaction; a window id stored meanwhile
+    (a concurrent retry) is answered with the stored result. Returns (result, created)."""
     try:
         with transaction(sessions) as session:
             connection = session.connection()

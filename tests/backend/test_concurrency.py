@@ -3,6 +3,7 @@ committed window and leaves no half-written one."""
 
 from __future__ import annotations
 
+import json
 import threading
 import time
 import uuid
@@ -107,6 +108,66 @@ def test_concurrent_clients_lose_and_duplicate_nothing(
         statuses = [s for result in pool.map(client_run, range(n_clients)) for s in result]
     assert set(statuses) <= {200, 201}, statuses
     unique = {wid for row in ids for wid in row}
+    assert statuses.count(201) == len(unique)
+    stored = counts(database_url)
+    assert stored["ids"] == unique
+    for table in ("windows", "diagnoses", "complete"):
+        assert stored[table] == len(unique), table
+
+
+def send_batch(client: httpx.Client, windows: list[tuple[str, int]]) -> list[int]:
+    """Post windows (id, index) as one binary batch; the per-window status codes."""
+    metas, blobs = [], []
+    for window_id, index in windows:
+        samples = healthy(index, duration_s=DURATION_S).astype("<f4")
+        metas.append(
+            {
+                "window_id": window_id,
+                "axlebox_id": BOXES[index % len(BOXES)],
+                "recorded_at": (T0 + timedelta(seconds=index)).isoformat(),
+                "sample_rate_hz": FS_HZ,
+                "speed_kmh": SPEED_KMH,
+                "n_samples": samples.size,
+            }
+        )
+        blobs.append(samples.tobytes())
+    header = json.dumps({"windows": metas}).encode()
+    response = client.post(
+        "/api/v1/windows/batch",
+        content=len(header).to_bytes(4, "little") + header + b"".join(blobs),
+        headers={"Content-Type": "application/octet-stream"},
+    )
+    assert response.status_code == 200, response.text
+    return [r["status_code"] for r in response.json()["results"]]
+
+
+def test_concurrent_batches_lose_duplicate_and_deadlock_nothing(
+    backend: tuple[BackendProcess, dict[str, str]], database_url: str
+) -> None:
+    """Overlapping batches from many clients at once, each spanning all eight axleboxes in
+    its own order (the health rows are locked in one order whatever the request's), some
+    windows in every client's batches, and whole batches retried."""
+    server, keys = backend
+    n_clients, per_client = 6, 8
+    ids = [[str(uuid.uuid4()) for _ in range(per_client)] for _ in range(n_clients)]
+    shared = [(str(uuid.uuid4()), 100 + i) for i in range(2)]  # in every client's batch
+
+    def client_run(c: int) -> list[int]:
+        own = [(wid, c * per_client + i) for i, wid in enumerate(ids[c])]
+        if c % 2:
+            own.reverse()
+        with httpx.Client(
+            base_url=server.url, headers={"X-API-Key": keys["ingest"]}, timeout=60
+        ) as client:
+            statuses = send_batch(client, own[:4] + shared)
+            statuses += send_batch(client, own[4:])
+            statuses += send_batch(client, own[:4])  # a retried batch
+        return statuses
+
+    with ThreadPoolExecutor(n_clients) as pool:
+        statuses = [s for result in pool.map(client_run, range(n_clients)) for s in result]
+    assert set(statuses) <= {200, 201}, statuses
+    unique = {wid for row in ids for wid in row} | {wid for wid, _ in shared}
     assert statuses.count(201) == len(unique)
     stored = counts(database_url)
     assert stored["ids"] == unique

@@ -93,6 +93,30 @@ def data_of(body: dict[str, Any]) -> WindowData:
     return parse_json_window(json.dumps(body).encode(), Limits())
 
 
+def test_a_batch_is_queued_per_window_and_diagnosed_by_the_workers(
+    queue_app: FastAPI,
+    queue_client: TestClient,
+    queue_keys: dict[str, str],
+    queue_train: None,
+    stream: WindowStream,  # noqa: F811
+) -> None:
+    boxes = ("T01-C1-B1-A1-L", "T01-C1-B1-A1-R", "T09-C1-B1-A1-L")
+    body = {"windows": [window_json(healthy(i), axlebox_id=box) for i, box in enumerate(boxes)]}
+    ingest = headers(queue_keys["ingest"])
+    first = queue_client.post(f"{WINDOWS}/batch", json=body, headers=ingest)
+    assert first.status_code == 200, first.text
+    results = first.json()["results"]
+    assert [r["status_code"] for r in results] == [202, 202, 404]
+    assert [r["window"]["status"] for r in results[:2]] == ["queued", "queued"]
+    assert stream.stats().length == 2
+    drain(worker_of(queue_app, stream))
+    again = queue_client.post(f"{WINDOWS}/batch", json=body, headers=ingest).json()["results"]
+    assert [r["status_code"] for r in again] == [200, 200, 404]
+    assert [r["window"]["status"] for r in again[:2]] == ["ok", "ok"]
+    with queue_app.state.sessions() as session:
+        assert session.scalar(select(func.count()).select_from(DiagnosisRecord)) == 2
+
+
 def test_post_queues_and_a_worker_diagnoses_once(
     queue_app: FastAPI,
     queue_client: TestClient,

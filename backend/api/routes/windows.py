@@ -12,13 +12,23 @@ from fastapi import APIRouter, Path, Request
 from fastapi.responses import JSONResponse, Response
 
 from backend.api.deps import INGEST, READ, AppSettings, Policy, Sessions, Stream
-from backend.errors import ApiError
+from backend.errors import ApiError, error_body
 from backend.schemas.windows import (
+    BatchResult,
     IngestResult,
     QueuedResult,
     SamplesOut,
     WindowDetail,
+    batch_body_schema,
     json_body_schema,
+)
+from backend.services.batch import (
+    MAX_BATCH_WINDOWS,
+    Item,
+    Outcome,
+    ingest_batch,
+    parse_binary_batch,
+    parse_json_batch,
 )
 from backend.services.ingestion import (
     Limits,
@@ -81,13 +91,7 @@ async def post_window(
     policy: Policy,
     stream: Stream,
 ) -> JSONResponse:
-    content_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
-    if content_type not in ("application/json", "application/octet-stream"):
-        raise ApiError(
-            415,
-            f"Content-Type must be application/json or application/octet-stream, "
-            f"got {content_type or 'none'!r}",
-        )
+    content_type = window_content_type(request)
     body = await request.body()
     limits = limits_of(settings)
     query = dict(request.query_params)
@@ -105,22 +109,112 @@ async def post_window(
             data = parse_binary_window(query, body, limits)
         if stream is None:
             return ingest_window(factory, data, policy, request.app.state.slot_cache)
-        result, created = store_queued_window(factory, data)
-        if created:
-            try:
-                stream.append(result["window_id"])
-            except redis.RedisError:  # committed: the workers' requeue pass appends it later
-                log.exception(
-                    "window %s stored but not appended to the stream", data.meta.window_id
-                )
-        return result, created
+        return queue_window(factory, stream, data)
 
     limiter = request.app.state.ingest_limiter
     result, created = await anyio.to_thread.run_sync(work, limiter=limiter)
+    payload, status = answer(result, created)
+    return JSONResponse(payload, status_code=status)
+
+
+def window_content_type(request: Request) -> str:
+    """The request's media type if it is one a window may come in, else 415."""
+    content_type = request.headers.get("content-type", "").split(";")[0].strip().lower()
+    if content_type not in ("application/json", "application/octet-stream"):
+        raise ApiError(
+            415,
+            f"Content-Type must be application/json or application/octet-stream, "
+            f"got {content_type or 'none'!r}",
+        )
+    return content_type
+
+
+def queue_window(factory: Any, stream: Any, data: Any) -> tuple[dict[str, Any], bool]:
+    """Queue mode: store the window and append it to the stream."""
+    result, created = store_queued_window(factory, data)
+    if created:
+        try:
+            stream.append(result["window_id"])
+        except redis.RedisError:  # committed: the workers' requeue pass appends it later
+            log.exception("window %s stored but not appended to the stream", data.meta.window_id)
+    return result, created
+
+
+def answer(result: dict[str, Any], created: bool) -> tuple[dict[str, Any], int]:
+    """The JSON answer to one window and its status: 201 diagnosed, 202 queued, 200 re-sent."""
     model = QueuedResult if result["status"] in ("queued", "failed") else IngestResult
     payload = model.model_validate(result).model_dump(mode="json")
-    status = 200 if not created else 202 if model is QueuedResult else 201
-    return JSONResponse(payload, status_code=status)
+    return payload, 200 if not created else 202 if model is QueuedResult else 201
+
+
+@router.post(
+    "/batch",
+    dependencies=[INGEST],
+    response_model=BatchResult,
+    summary=f"Ingest 1 to {MAX_BATCH_WINDOWS} windows in one request (e.g. a car's axleboxes)",
+    description=(
+        "Each window is validated, diagnosed (or queued) and answered on its own, as "
+        "`POST /api/v1/windows` would: `results[i].status_code` is 201, 200 (stored before), "
+        "202 (queued) or the window's error (404, 409, 422) with `results[i].error`; one bad "
+        "window costs the others nothing. New windows are stored in one transaction. The "
+        "request as a whole is refused (422, nothing stored) only when its framing is wrong."
+    ),
+    openapi_extra={"requestBody": batch_body_schema(MAX_BATCH_WINDOWS)},
+    responses={
+        413: {"description": "body too large"},
+        415: {"description": "content type neither JSON nor octet-stream"},
+        422: {"description": "malformed batch (framing, header, number of windows)"},
+    },
+)
+async def post_batch(
+    request: Request,
+    factory: Sessions,
+    settings: AppSettings,
+    policy: Policy,
+    stream: Stream,
+) -> JSONResponse:
+    content_type = window_content_type(request)
+    if request.query_params:
+        names = sorted(request.query_params)
+        raise ApiError(
+            422,
+            "a batch takes no query parameters; the metadata goes with each window",
+            [{"field": f"query.{name}", "message": "not allowed"} for name in names],
+        )
+    body = await request.body()
+    limits = limits_of(settings)
+
+    def work() -> list[Outcome]:
+        parse = parse_json_batch if content_type == "application/json" else parse_binary_batch
+        items: list[Item] = parse(body, limits)
+        if stream is None:
+            return ingest_batch(factory, items, policy, request.app.state.slot_cache)
+        outcomes: list[Outcome] = []
+        for item in items:
+            try:
+                if isinstance(item, ApiError):
+                    raise item
+                outcomes.append(queue_window(factory, stream, item))
+            except ApiError as exc:
+                outcomes.append((exc, False))
+        return outcomes
+
+    limiter = request.app.state.ingest_limiter
+    outcomes = await anyio.to_thread.run_sync(work, limiter=limiter)
+    results = []
+    for index, (outcome, created) in enumerate(outcomes):
+        if isinstance(outcome, ApiError):
+            error = error_body(outcome.status, outcome.message, outcome.details)["error"]
+            item = {"index": index, "status_code": outcome.status, "window": None, "error": error}
+        else:
+            payload, status = answer(outcome, created)
+            item = {"index": index, "status_code": status, "window": payload, "error": None}
+        results.append(item)
+    counts: dict[int, int] = {}
+    for item in results:
+        counts[item["status_code"]] = counts.get(item["status_code"], 0) + 1
+    log.info("batch of %d windows: %s", len(results), counts)
+    return JSONResponse({"results": results})
 
 
 @router.get(
