@@ -365,7 +365,7 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                         kind == "postgresql",
                         args.batch_size,
                     )  # warm-up
-                    before = diagnose_ms(windows)
+                    before = diagnose_ms(windows * 3)
                     result = run_load(
                         server.url,
                         ingest_key,
@@ -380,7 +380,7 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                     )
                     # the machine's speed drifts (a shared VM): diagnose alone is timed right
                     # before and right after the load, and the two averaged
-                    diagnose_alone = (before + diagnose_ms(windows)) / 2
+                    diagnose_alone = (before + diagnose_ms(windows * 3)) / 2
                     rows.append(
                         {
                             "database": kind,
@@ -461,21 +461,31 @@ def main() -> None:
             f"| {r['service_diagnose_ms']:.1f} |"
         )
     if args.repeats > 1:
-        print(f"\nMedian and range over {args.repeats} runs of overhead / diagnose:")
-        for (database, encoding), ratios in ratios_by_case(rows).items():
+        print(
+            f"\nOver {args.repeats} runs: overhead / diagnose of each run (median, range), and "
+            "from the medians (server + PostgreSQL CPU per window against diagnose alone; the "
+            "diagnose-alone timings drift most on a shared VM, so their median is the steadier "
+            "reference):"
+        )
+        for (database, encoding), runs in runs_by_case(rows).items():
+            ratios = [(cost - diag) / diag for cost, diag in runs]
+            cost = float(np.median([c for c, _ in runs]))
+            diag = float(np.median([d for _, d in runs]))
             print(
                 f"- {database}, {encoding}: {np.median(ratios):.2f} "
-                f"({min(ratios):.2f}-{max(ratios):.2f})"
+                f"({min(ratios):.2f}-{max(ratios):.2f}); from the medians "
+                f"({cost:.1f} - {diag:.1f}) / {diag:.1f} = {(cost - diag) / diag:.2f}"
             )
 
 
-def ratios_by_case(rows: list[dict]) -> dict[tuple[str, str], list[float]]:
-    """Overhead / diagnose alone of each run, by (database, encoding)."""
-    out: dict[tuple[str, str], list[float]] = {}
+def runs_by_case(rows: list[dict]) -> dict[tuple[str, str], list[tuple[float, float]]]:
+    """(server + PostgreSQL CPU, diagnose alone) per window of each run, in ms, by
+    (database, encoding)."""
+    out: dict[tuple[str, str], list[tuple[float, float]]] = {}
     for r in rows:
         postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
-        ratio = (r["server_cpu_ms"] + postgres - r["diagnose_ms"]) / r["diagnose_ms"]
-        out.setdefault((r["database"], r["encoding"]), []).append(ratio)
+        cost = r["server_cpu_ms"] + postgres
+        out.setdefault((r["database"], r["encoding"]), []).append((cost, r["diagnose_ms"]))
     return out
 
 
