@@ -10,6 +10,7 @@ window (it is set aside and counted as failed) or, at registration, fatal.
 from __future__ import annotations
 
 import enum
+import json
 import logging
 import random
 import threading
@@ -18,6 +19,7 @@ from dataclasses import dataclass
 from typing import Any
 
 import httpx
+import numpy as np
 
 from simulator.worker.disk_queue import SensorWindow
 
@@ -117,6 +119,43 @@ class BackendClient:
         if response.status_code in (200, 201):
             return response.status_code
         raise BackendRefused(response.status_code, error_message(response))
+
+    def post_windows(self, windows: list[SensorWindow]) -> list[Outcome | BackendRefused]:
+        """``POST /api/v1/windows/batch`` (framed binary: u32 LE header length, JSON header,
+        float32 LE samples): each window's outcome, or the backend's refusal of that window.
+        A refusal of the whole batch raises ``BackendRefused``."""
+        metas = [
+            {
+                "window_id": w.window_id,
+                "axlebox_id": w.axlebox_id,
+                "recorded_at": w.recorded_at,
+                "sample_rate_hz": w.sample_rate_hz,
+                "speed_kmh": float(f"{w.speed_kmh:.6g}"),
+                "unit": "m/s2",
+                "n_samples": int(w.samples.size),
+            }
+            for w in windows
+        ]
+        header = json.dumps({"windows": metas}).encode()
+        samples = b"".join(np.asarray(w.samples, dtype="<f4").tobytes() for w in windows)
+        response = self._request(
+            "POST",
+            "/api/v1/windows/batch",
+            content=len(header).to_bytes(4, "little") + header + samples,
+            headers={"Content-Type": "application/octet-stream"},
+        )
+        if response.status_code != 200:
+            raise BackendRefused(response.status_code, error_message(response))
+        outcomes: list[Outcome | BackendRefused] = []
+        for item in response.json()["results"]:
+            if item["status_code"] == 201:
+                outcomes.append(Outcome.STORED)
+            elif item["status_code"] == 200:
+                outcomes.append(Outcome.DUPLICATE)
+            else:
+                error = item["error"] or {}
+                outcomes.append(BackendRefused(item["status_code"], error.get("message", "")))
+        return outcomes
 
     def post_window(self, window: SensorWindow) -> Outcome:
         """``POST /api/v1/windows`` with the binary encoding (float32 LE body, query metadata)."""

@@ -96,13 +96,10 @@ class DiskQueue:
         self._next += 1
         return target
 
-    def peek(self) -> tuple[Path, SensorWindow] | None:
-        """The oldest window and its file, or None if the queue is empty."""
-        names = self._names()
-        if not names:
-            return None
-        path = self.path / names[0]
-        return path, decode_window(path.read_bytes())
+    def peek(self, n: int = 1) -> list[tuple[Path, SensorWindow]]:
+        """The oldest ``n`` windows (fewer if the queue holds fewer) with their files."""
+        paths = [self.path / name for name in self._names()[:n]]
+        return [(path, decode_window(path.read_bytes())) for path in paths]
 
     def remove(self, path: Path) -> None:
         """Drop a delivered window."""

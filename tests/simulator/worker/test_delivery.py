@@ -165,3 +165,22 @@ def test_a_key_the_backend_refuses_stops_the_registration_with_the_reason(
         register_fleet(read_only, one_train_fleet("T06"))
     client.close()
     read_only.close()
+
+
+def test_windows_due_together_go_in_one_batch_request(
+    shared_backend: LiveBackend, tmp_path: Path
+) -> None:
+    """The car's 8 axleboxes come due at the same instant: one request carries them all."""
+    signals, stats = StopSignal(), DeliveryStats()
+    client = registered_client(shared_backend, signals, "T05")
+    requests: list[str] = []
+    client.http.event_hooks["request"].append(lambda request: requests.append(request.url.path))
+    boxes = [f"T05-C1-B{b}-A{a}-{s}" for b in (1, 2) for a in (1, 2) for s in "LR"]
+    windows = [noise_windows(1, axlebox=box)[0] for box in boxes]
+    queue = fill(tmp_path / "q", windows)
+    deliver(queue, client, stats, signals, production_done=lambda: True)
+    assert (stats.sent, stats.failed, len(queue)) == (8, 0, 0)
+    assert requests == ["/api/v1/windows/batch"]
+    for box, window in zip(boxes, windows, strict=True):
+        assert shared_backend.window_ids(box) == [window.window_id]
+    client.close()

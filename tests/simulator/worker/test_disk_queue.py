@@ -31,8 +31,8 @@ def test_windows_come_out_in_order_with_identical_content(tmp_path: Path) -> Non
     for w in sent:
         queue.put(w)
     received = []
-    while (head := queue.peek()) is not None:
-        path, w = head
+    while head := queue.peek():
+        ((path, w),) = head
         received.append(w)
         queue.remove(path)
     assert [w.metadata() for w in received] == [w.metadata() for w in sent]
@@ -46,7 +46,7 @@ def test_the_bound_is_enforced(tmp_path: Path) -> None:
         queue.put(window(i))
     with pytest.raises(QueueFull):
         queue.put(window(3))
-    path, _ = queue.peek()  # type: ignore[misc]
+    ((path, _),) = queue.peek()
     queue.remove(path)
     queue.put(window(3))
     assert len(queue) == 3
@@ -61,16 +61,25 @@ def test_a_new_queue_on_the_same_directory_continues_after_the_leftovers(tmp_pat
     second.put(window(2))
     assert not list(tmp_path.glob("*.tmp"))
     order = []
-    while (head := second.peek()) is not None:
-        order.append(head[1].run_t_s)
-        second.remove(head[0])
+    while head := second.peek():
+        ((path, w),) = head
+        order.append(w.run_t_s)
+        second.remove(path)
     assert order == [0.0, 1.0, 2.0]
 
 
 def test_refused_windows_are_set_aside_not_deleted(tmp_path: Path) -> None:
     queue = DiskQueue(tmp_path, max_windows=10)
     queue.put(window(0))
-    path, _ = queue.peek()  # type: ignore[misc]
+    ((path, _),) = queue.peek()
     kept = queue.set_aside(path)
     assert kept.is_file() and kept.parent.name == "failed"
-    assert queue.peek() is None and len(queue) == 0
+    assert queue.peek() == [] and len(queue) == 0
+
+
+def test_peek_gives_the_oldest_windows_in_order(tmp_path: Path) -> None:
+    queue = DiskQueue(tmp_path, max_windows=10)
+    for i in range(5):
+        queue.put(window(i))
+    assert [w.run_t_s for _, w in queue.peek(3)] == [0.0, 1.0, 2.0]
+    assert len(queue.peek(64)) == 5 and len(queue) == 5
