@@ -5,8 +5,6 @@ refusals (nothing stored) for a malformed batch."""
 from __future__ import annotations
 
 import json
-import uuid
-from datetime import timedelta
 from typing import Any
 
 import numpy as np
@@ -17,8 +15,8 @@ from sqlalchemy import select
 
 from backend.models import AxleboxHealth, BearingInstallation, DiagnosisRecord
 from backend.services.batch import MAX_BATCH_WINDOWS
-from tests.backend.conftest import T0, headers, window_json
-from tests.backend.signals import FS_HZ, SPEED_KMH, healthy, outer_race_fault
+from tests.backend.conftest import headers, window_json
+from tests.backend.signals import healthy, outer_race_fault
 from tests.backend.test_ingestion import WINDOWS, row_counts
 
 BATCH = "/api/v1/windows/batch"
@@ -26,14 +24,10 @@ BOXES = [f"T01-C1-B{b}-A{a}-{s}" for b in (1, 2) for a in (1, 2) for s in "LR"]
 
 
 def meta(axlebox_id: str, index: int = 0, window_id: str | None = None) -> dict[str, Any]:
-    return {
-        "window_id": window_id or str(uuid.uuid4()),
-        "axlebox_id": axlebox_id,
-        "recorded_at": (T0 + timedelta(minutes=index)).isoformat(),
-        "sample_rate_hz": FS_HZ,
-        "speed_kmh": SPEED_KMH,
-        "unit": "m/s2",
-    }
+    """The metadata of a window (as ``window_json`` has it, without the samples)."""
+    body = window_json(np.zeros(0), axlebox_id, index, window_id)
+    del body["samples"]
+    return body
 
 
 def binary_batch(windows: list[tuple[dict[str, Any], np.ndarray]]) -> bytes:
