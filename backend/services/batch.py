@@ -46,6 +46,7 @@ from backend.services.ingestion import (
     diagnose_window,
     diagnosis_record,
     ingest_result,
+    ingest_window,
     insert_rows,
     load_json,
     pydantic_error,
@@ -192,43 +193,43 @@ def ingest_batch(
             repeats.append(i)
         else:
             first[key] = i
-    fresh: list[_Fresh] = []
+    pending = []  # new windows of known axleboxes: diagnosed once the read session is closed
     with sessions() as session:
         without_transaction(session)
         stored = set(session.scalars(STORED_IDS, {"ids": sorted(first)}))
         known = _slots(session, {windows[i].meta.axlebox_id for i in first.values()}, slots)
         for key, i in first.items():
             data = windows[i]
+            slot = known.get(data.meta.axlebox_id)
             if key in stored:
                 outcomes[i] = _resent(session, key, data)
-                continue
-            slot = known.get(data.meta.axlebox_id)
-            if slot is None:
+            elif slot is None:
                 outcomes[i] = (not_found("axlebox", data.meta.axlebox_id), False)
-                continue
-            try:
-                shaft_hz = window_shaft_hz(data.meta, slot)
-                fresh.append(_Fresh(i, data, slot, shaft_hz, diagnose_window(data, slot, shaft_hz)))
-            except ApiError as exc:
-                outcomes[i] = (exc, False)
-    fresh.sort(key=lambda f: (f.data.meta.axlebox_id, f.data.meta.recorded_at, f.index))
-    for index, outcome in zip(
-        (f.index for f in fresh), _store_fresh(sessions, fresh, policy), strict=True
-    ):
-        outcomes[index] = outcome
-    if repeats:
-        with sessions() as session:
-            without_transaction(session)
-            for i in repeats:
-                key = str(windows[i].meta.window_id)
-                if session.get(Window, key) is not None:
-                    outcomes[i] = _resent(session, key, windows[i])
-                else:  # the first copy was refused: so is this one
-                    earlier = outcomes[first[key]]
-                    assert earlier is not None
-                    outcomes[i] = (earlier[0], False)
+            else:
+                pending.append((i, data, slot))
+    fresh: list[_Fresh] = []
+    for i, data, slot in pending:
+        try:
+            shaft_hz = window_shaft_hz(data.meta, slot)
+            fresh.append(_Fresh(i, data, slot, shaft_hz, diagnose_window(data, slot, shaft_hz)))
+        except ApiError as exc:
+            outcomes[i] = (exc, False)
+    for f, outcome in zip(fresh, _store_fresh(sessions, fresh, policy), strict=True):
+        outcomes[f.index] = outcome
+    for i in repeats:  # the first copy is stored, or was refused: then this one stands alone
+        outcomes[i] = _single(sessions, windows[i], policy, slots)
     assert all(o is not None for o in outcomes)
     return cast(list[Outcome], outcomes)
+
+
+def _single(
+    sessions: sessionmaker[Session], data: WindowData, policy: HealthPolicy, slots: SlotCache | None
+) -> Outcome:
+    """One window as ``POST /api/v1/windows`` takes it, its error as its outcome."""
+    try:
+        return ingest_window(sessions, data, policy, slots)
+    except ApiError as exc:
+        return exc, False
 
 
 def _resent(session: Session, window_id: str, data: WindowData) -> Outcome:
@@ -248,21 +249,32 @@ def _store_fresh(
     window id was stored meanwhile by another request, each window on its own instead."""
     if not fresh:
         return []
+    # rows inserted in window-id order (two batches sharing ids wait on each other's unique
+    # keys in one order), folded into health by axlebox and recording time
+    by_id = sorted(range(len(fresh)), key=lambda k: str(fresh[k].data.meta.window_id))
+    by_time = sorted(
+        range(len(fresh)),
+        key=lambda k: (fresh[k].data.meta.axlebox_id, fresh[k].data.meta.recorded_at, k),
+    )
     try:
         with transaction(sessions) as session:
             connection = session.connection()
             rows = [window_row(f.data, f.slot.bearing_id, f.shaft_hz) for f in fresh]
             records = [diagnosis_record(w, f.diagnosis) for w, f in zip(rows, fresh, strict=True)]
-            insert_rows(connection, rows)
-            insert_rows(connection, records)
-            diagnosed = list(zip(rows, records, strict=True))
-            healths = update_health_many(connection, diagnosed, policy)
-            return [
-                (ingest_result(w, r, *health), True)
-                for (w, r), health in zip(diagnosed, healths, strict=True)
-            ]
-    except IntegrityError:
-        return [
-            store_diagnosed(sessions, f.data, f.slot, f.shaft_hz, f.diagnosis, policy)
-            for f in fresh
-        ]
+            insert_rows(connection, [rows[k] for k in by_id])
+            insert_rows(connection, [records[k] for k in by_id])
+            in_time = [(rows[k], records[k]) for k in by_time]
+            healths = update_health_many(connection, in_time, policy)
+            outcomes: list[Outcome | None] = [None] * len(fresh)
+            for k, health in zip(by_time, healths, strict=True):
+                outcomes[k] = (ingest_result(rows[k], records[k], *health), True)
+            return cast(list[Outcome], outcomes)
+    except IntegrityError:  # an id stored meanwhile by another request: each window alone
+        return [_stored_alone(sessions, f, policy) for f in fresh]
+
+
+def _stored_alone(sessions: sessionmaker[Session], f: _Fresh, policy: HealthPolicy) -> Outcome:
+    try:
+        return store_diagnosed(sessions, f.data, f.slot, f.shaft_hz, f.diagnosis, policy)
+    except ApiError as exc:  # stored meanwhile with other content
+        return exc, False

@@ -92,9 +92,18 @@ class OpenAlarm:
 
 
 # Statements built once: building and hashing a statement costs more than running it.
-# The health rows of a batch, locked in axlebox order (so that concurrent batches cannot
-# deadlock), each with the bearings its windows were diagnosed on.
+# The health rows of a batch are locked in axlebox order (so that concurrent batches cannot
+# deadlock), then read with their bearings by a statement of its own: on PostgreSQL a
+# statement that waited for a row lock reads the other tables with the snapshot it started
+# with, so a bearing replaced or a baseline grown by the transaction it waited for would be
+# missed by a read in the locking statement.
 LOCK_HEALTH = (
+    select(HEALTH.c.axlebox_id)
+    .where(HEALTH.c.axlebox_id.in_(bindparam("axlebox_ids", expanding=True)))
+    .order_by(HEALTH.c.axlebox_id)
+    .with_for_update()
+)
+READ_HEALTH = (
     select(
         HEALTH.c.axlebox_id,
         HEALTH.c.state,
@@ -114,8 +123,6 @@ LOCK_HEALTH = (
         HEALTH.c.axlebox_id.in_(bindparam("axlebox_ids", expanding=True)),
         BEARINGS.c.id.in_(bindparam("bearing_ids", expanding=True)),
     )
-    .order_by(HEALTH.c.axlebox_id)
-    .with_for_update(of=HEALTH)
 )
 OPEN_ALARMS = select(ALARMS.c.fault, ALARMS.c.id, ALARMS.c.n_windows, ALARMS.c.evidence).where(
     ALARMS.c.axlebox_id == bindparam("axlebox_id"), ALARMS.c.state == "open"
@@ -220,7 +227,8 @@ def update_health_many(
 
     Returns each window's axlebox health state and open alarms' ids after it. A window of a
     bearing that has been replaced meanwhile is stored but changes neither. Core statements
-    (the ingestion hot path): one locking SELECT of all the health rows, the open alarms of an
+    (the ingestion hot path): one locking SELECT of all the health rows and one reading them
+    with their bearings (:data:`LOCK_HEALTH`), the open alarms of an
     axlebox only while its state is ``alarm``, and for each set of changed columns one UPDATE
     (executemany) of the health rows and one of the bearings while their baselines learn;
     alarms are raised, updated and cleared as the windows come.
@@ -231,7 +239,8 @@ def update_health_many(
     }
     healths: dict[str, _Health] = {}
     bearings: dict[int, _Bearing] = {}
-    for row in connection.execute(LOCK_HEALTH, params):
+    connection.execute(LOCK_HEALTH, {"axlebox_ids": params["axlebox_ids"]}).all()
+    for row in connection.execute(READ_HEALTH, params):
         healths.setdefault(
             row.axlebox_id,
             _Health(

@@ -43,8 +43,12 @@ class Stopped(Exception):
 class Outcome(enum.Enum):
     """Result of posting one window."""
 
-    STORED = "stored"  # 201: new window diagnosed and stored
+    STORED = "stored"  # 201: new window diagnosed and stored (202: stored and queued)
     DUPLICATE = "duplicate"  # 200: the backend had it already (an idempotent re-send)
+
+
+# what the backend answers for a window it has: inline (201), queue mode (202), re-sent (200)
+STORED_STATUS = {201: Outcome.STORED, 202: Outcome.STORED, 200: Outcome.DUPLICATE}
 
 
 @dataclass(frozen=True)
@@ -146,15 +150,17 @@ class BackendClient:
         )
         if response.status_code != 200:
             raise BackendRefused(response.status_code, error_message(response))
+        results = response.json().get("results", [])
+        if len(results) != len(windows):
+            raise BackendRefused(200, f"{len(results)} results for {len(windows)} windows")
         outcomes: list[Outcome | BackendRefused] = []
-        for item in response.json()["results"]:
-            if item["status_code"] == 201:
-                outcomes.append(Outcome.STORED)
-            elif item["status_code"] == 200:
-                outcomes.append(Outcome.DUPLICATE)
+        for item in results:
+            code = item["status_code"]
+            if code in STORED_STATUS:
+                outcomes.append(STORED_STATUS[code])
             else:
                 error = item["error"] or {}
-                outcomes.append(BackendRefused(item["status_code"], error.get("message", "")))
+                outcomes.append(BackendRefused(code, error.get("message", "")))
         return outcomes
 
     def post_window(self, window: SensorWindow) -> Outcome:
@@ -174,8 +180,6 @@ class BackendClient:
             content=window.samples.astype("<f4").tobytes(),
             headers={"Content-Type": "application/octet-stream"},
         )
-        if response.status_code == 201:
-            return Outcome.STORED
-        if response.status_code == 200:
-            return Outcome.DUPLICATE
+        if response.status_code in STORED_STATUS:
+            return STORED_STATUS[response.status_code]
         raise BackendRefused(response.status_code, error_message(response))

@@ -68,12 +68,13 @@ def deliver(
             continue  # stopped while waiting: re-check the head against the stop time
         due = _due(head, min(time.time(), signals.stopped_at))
         try:
-            outcomes = client.post_windows([w for _, w in due])
+            try:
+                outcomes = client.post_windows([w for _, w in due])
+            except BackendRefused as exc:  # the batch as a whole: each window is tried alone
+                log.error("backend refused a batch of %d windows: %s", len(due), exc)
+                outcomes = [_post_one(client, w) for _, w in due]
         except Stopped:
             return
-        except BackendRefused as exc:  # the batch as a whole: each window is tried alone
-            log.error("backend refused a batch of %d windows: %s", len(due), exc)
-            outcomes = [_post_one(client, w) for _, w in due]
         for (path, window), outcome in zip(due, outcomes, strict=True):
             if isinstance(outcome, BackendRefused):
                 kept = queue.set_aside(path)

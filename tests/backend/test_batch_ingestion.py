@@ -246,3 +246,50 @@ def test_windows_of_one_bearing_in_one_batch_all_teach_its_baseline(
         assert health is not None
         assert [v[1] for v in health.recent] == [m["window_id"] for m, _ in reversed(windows)]
         assert bearing.baseline_n == 4
+
+
+def test_a_copy_refused_first_does_not_decide_for_a_later_valid_copy(
+    app: FastAPI, client: TestClient, keys: dict[str, str], train: dict
+) -> None:
+    """The same id first for an unknown axlebox (404), then for a known one: the second copy
+    is taken as its own request would be."""
+    twice = meta("T09-C1-B1-A1-L")
+    body = binary_batch([(twice, healthy(1)), ({**twice, "axlebox_id": BOXES[0]}, healthy(1))])
+    codes = [r["status_code"] for r in post_batch(client, keys["ingest"], body).json()["results"]]
+    assert codes == [404, 201]
+    assert row_counts(app)["windows"] == 1
+
+
+def test_an_id_stored_meanwhile_with_other_content_fails_alone(
+    app: FastAPI,
+    client: TestClient,
+    keys: dict[str, str],
+    train: dict,
+    monkeypatch: pytest.MonkeyPatch,
+) -> None:
+    """Another request stores one of the batch's ids (with other samples) while the batch is
+    being diagnosed: the shared transaction fails on the key, and each window is then stored
+    on its own: that one answers 409, the others 201."""
+    from backend.services import batch
+    from backend.services.health import HealthPolicy
+    from backend.services.ingestion import Limits, ingest_window, parse_binary_window
+
+    windows = car()
+    raced = windows[3][0]
+    diagnose = batch.diagnose_window
+
+    def racing_diagnosis(data: Any, slot: Any, shaft_hz: float) -> Any:
+        if str(data.meta.window_id) == raced["window_id"]:
+            other = parse_binary_window(
+                {k: str(v) for k, v in raced.items()},
+                (healthy(99) + 1.0).astype("<f4").tobytes(),
+                Limits(),
+            )
+            ingest_window(app.state.sessions, other, HealthPolicy())
+        return diagnose(data, slot, shaft_hz)
+
+    monkeypatch.setattr(batch, "diagnose_window", racing_diagnosis)
+    results = post_batch(client, keys["ingest"], binary_batch(windows)).json()["results"]
+    assert [r["status_code"] for r in results] == [201, 201, 201, 409, 201, 201, 201, 201]
+    assert results[3]["error"]["details"][0]["field"] == "window_id"
+    assert row_counts(app) == {"windows": 8, "raw": 8, "diagnoses": 8}
