@@ -74,6 +74,18 @@ def error_message(response: httpx.Response) -> str:
         return response.text[:200]
 
 
+def window_metadata(window: SensorWindow) -> dict[str, Any]:
+    """What the backend is told about a window besides its samples."""
+    return {
+        "window_id": window.window_id,
+        "axlebox_id": window.axlebox_id,
+        "recorded_at": window.recorded_at,
+        "sample_rate_hz": window.sample_rate_hz,
+        "speed_kmh": float(f"{window.speed_kmh:.6g}"),
+        "unit": "m/s2",
+    }
+
+
 class BackendClient:
     """HTTP client of one worker: ``X-API-Key`` on every request, retries on transient errors."""
 
@@ -128,18 +140,7 @@ class BackendClient:
         """``POST /api/v1/windows/batch`` (framed binary: u32 LE header length, JSON header,
         float32 LE samples): each window's outcome, or the backend's refusal of that window.
         A refusal of the whole batch raises ``BackendRefused``."""
-        metas = [
-            {
-                "window_id": w.window_id,
-                "axlebox_id": w.axlebox_id,
-                "recorded_at": w.recorded_at,
-                "sample_rate_hz": w.sample_rate_hz,
-                "speed_kmh": float(f"{w.speed_kmh:.6g}"),
-                "unit": "m/s2",
-                "n_samples": int(w.samples.size),
-            }
-            for w in windows
-        ]
+        metas = [{**window_metadata(w), "n_samples": int(w.samples.size)} for w in windows]
         header = json.dumps({"windows": metas}).encode()
         samples = b"".join(np.asarray(w.samples, dtype="<f4").tobytes() for w in windows)
         response = self._request(
@@ -165,14 +166,7 @@ class BackendClient:
 
     def post_window(self, window: SensorWindow) -> Outcome:
         """``POST /api/v1/windows`` with the binary encoding (float32 LE body, query metadata)."""
-        params = {
-            "window_id": window.window_id,
-            "axlebox_id": window.axlebox_id,
-            "recorded_at": window.recorded_at,
-            "sample_rate_hz": repr(window.sample_rate_hz),
-            "speed_kmh": f"{window.speed_kmh:.6g}",
-            "unit": "m/s2",
-        }
+        params = {k: str(v) for k, v in window_metadata(window).items()}
         response = self._request(
             "POST",
             "/api/v1/windows",

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import logging
 import uuid
+from collections import Counter
 from typing import Annotated, Any, Literal
 
 import anyio.to_thread
 import redis
 from fastapi import APIRouter, Path, Request
 from fastapi.responses import JSONResponse, Response
+from sqlalchemy.orm import Session, sessionmaker
 
 from backend.api.deps import INGEST, READ, AppSettings, Policy, Sessions, Stream
 from backend.errors import ApiError, error_body
@@ -32,12 +34,14 @@ from backend.services.batch import (
 )
 from backend.services.ingestion import (
     Limits,
+    WindowData,
     ingest_window,
     parse_binary_window,
     parse_json_window,
 )
 from backend.services.queued import store_queued_window
 from backend.services.reads import window_detail, window_samples
+from backend.services.stream import WindowStream
 
 log = logging.getLogger("axlewatch.backend.ingest")
 
@@ -129,7 +133,9 @@ def window_content_type(request: Request) -> str:
     return content_type
 
 
-def queue_window(factory: Any, stream: Any, data: Any) -> tuple[dict[str, Any], bool]:
+def queue_window(
+    factory: sessionmaker[Session], stream: WindowStream, data: WindowData
+) -> tuple[dict[str, Any], bool]:
     """Queue mode: store the window and append it to the stream."""
     result, created = store_queued_window(factory, data)
     if created:
@@ -138,6 +144,17 @@ def queue_window(factory: Any, stream: Any, data: Any) -> tuple[dict[str, Any], 
         except redis.RedisError:  # committed: the workers' requeue pass appends it later
             log.exception("window %s stored but not appended to the stream", data.meta.window_id)
     return result, created
+
+
+def queued_or_refused(factory: sessionmaker[Session], stream: WindowStream, item: Item) -> Outcome:
+    """:func:`queue_window` for one window of a batch; its error (or its refusal by the
+    parser) as its outcome."""
+    if isinstance(item, ApiError):
+        return item, False
+    try:
+        return queue_window(factory, stream, item)
+    except ApiError as exc:
+        return exc, False
 
 
 def answer(result: dict[str, Any], created: bool) -> tuple[dict[str, Any], int]:
@@ -189,15 +206,7 @@ async def post_batch(
         items: list[Item] = parse(body, limits)
         if stream is None:
             return ingest_batch(factory, items, policy, request.app.state.slot_cache)
-        outcomes: list[Outcome] = []
-        for item in items:
-            try:
-                if isinstance(item, ApiError):
-                    raise item
-                outcomes.append(queue_window(factory, stream, item))
-            except ApiError as exc:
-                outcomes.append((exc, False))
-        return outcomes
+        return [queued_or_refused(factory, stream, item) for item in items]
 
     limiter = request.app.state.ingest_limiter
     outcomes = await anyio.to_thread.run_sync(work, limiter=limiter)
@@ -210,10 +219,8 @@ async def post_batch(
             payload, status = answer(outcome, created)
             item = {"index": index, "status_code": status, "window": payload, "error": None}
         results.append(item)
-    counts: dict[int, int] = {}
-    for item in results:
-        counts[item["status_code"]] = counts.get(item["status_code"], 0) + 1
-    log.info("batch of %d windows: %s", len(results), counts)
+    counts = Counter(item["status_code"] for item in results)
+    log.info("batch of %d windows: %s", len(results), dict(counts))
     return JSONResponse({"results": results})
 
 
