@@ -9,7 +9,9 @@ windows at 25.6 kHz (bounded by count and time), after every bearing's baseline 
 and p50/p99 latency per request, the CPU time per window of the server processes and of the
 PostgreSQL processes working for it (its connections, tagged with ``APPLICATION_NAME``, and
 the WAL writer, checkpointer and background writer) is read from /proc, so the HTTP +
-database overhead per window is ``server CPU + PostgreSQL CPU per window - diagnose alone``.
+database overhead per window is ``server CPU + PostgreSQL CPU per window - diagnosis``, with
+the diagnosis measured twice: ``diagnose`` alone in a loop in this process, and the thread
+CPU time the server spent in it (summed from the ``Server-Timing`` response headers).
 The ingestion service is also timed in this process without HTTP, one window at a time, with
 the part of it spent in the diagnosis.
 
@@ -61,6 +63,7 @@ POSTGRES_URL = os.environ.get(
 APPLICATION_NAME = "axlewatch-bench-ingest"
 T0 = datetime(2026, 12, 1, tzinfo=UTC)
 CLOCK_TICKS = os.sysconf("SC_CLK_TCK")
+IDLE_S = 0.002  # the sleep before each call of "diagnose alone after idle"
 
 
 def signals(n: int) -> list[np.ndarray]:
@@ -69,19 +72,26 @@ def signals(n: int) -> list[np.ndarray]:
     return [rng.normal(0.0, 1.0, int(FS_HZ)).astype("<f4") for _ in range(n)]
 
 
-def diagnose_ms(windows: list[np.ndarray], rounds: int = 3) -> float:
+def diagnose_ms(windows: list[np.ndarray], rounds: int = 3, idle_s: float = 0.0) -> float:
     """CPU time of ``diagnose`` alone per window, ms: best of ``rounds`` passes over
     ``windows`` in this process (CPU time, like the server figures, so time spent
-    descheduled on a shared machine does not count)."""
+    descheduled on a shared machine does not count). With ``idle_s`` each call follows that
+    long a sleep, as a server's calls follow waits for requests and the database: the mean
+    over one pass is returned (on a VM a call after idle time costs more CPU)."""
     orders = get_bearing("axlebox-trb-130x240").orders()
     fault_orders = FaultOrders(orders.bpfo, orders.bpfi, orders.ftf, orders.bsf)
     shaft = shaft_rate_hz(SPEED_KMH, WHEEL_RADIUS_M)
     best = float("inf")
-    for _ in range(rounds):
-        started = time.process_time()
+    for _ in range(1 if idle_s else rounds):
+        spent = 0.0
         for x in windows:
-            diagnose(x.astype(float), FS_HZ, shaft, fault_orders)
-        best = min(best, (time.process_time() - started) / len(windows))
+            signal = x.astype(float)
+            if idle_s:
+                time.sleep(idle_s)
+            started = time.process_time()
+            diagnose(signal, FS_HZ, shaft, fault_orders)
+            spent += time.process_time() - started
+        best = min(best, spent / len(windows))
     return best * 1e3
 
 
@@ -169,6 +179,7 @@ def run_load(
     counter = iter(range(n))
     lock = threading.Lock()
     latencies: list[float] = []  # per request
+    detect_ms = [0.0]  # diagnosis CPU in the server, from the Server-Timing headers
     failures: list[str] = []
     done = [0]  # windows stored
     deadline = time.monotonic() + time_limit_s
@@ -185,6 +196,20 @@ def run_load(
 
     def post(client: httpx.Client, indices: list[int]) -> tuple[int, str]:
         """Send windows ``indices``; (windows stored, failure text or "")."""
+        response = send(client, indices)
+        with lock:
+            detect_ms[0] += server_timing_ms(response.headers.get("Server-Timing", ""), "detect")
+        if encoding == "batch":
+            if response.status_code != 200:
+                return 0, f"{response.status_code} {response.text[:200]}"
+            codes = [r["status_code"] for r in response.json()["results"]]
+            bad = [c for c in codes if c != 201]
+            return len(codes) - len(bad), f"per-window {bad}" if bad else ""
+        if response.status_code != 201:
+            return 0, f"{response.status_code} {response.text[:200]}"
+        return 1, ""
+
+    def send(client: httpx.Client, indices: list[int]) -> httpx.Response:
         metas = [meta_of(i) for i in indices]
         k = indices[0] % len(windows)
         if encoding == "batch":
@@ -192,33 +217,24 @@ def run_load(
                 {"windows": [{**m, "n_samples": int(FS_HZ)} for m in metas]}
             ).encode()
             samples = b"".join(windows[i % len(windows)].tobytes() for i in indices)
-            response = client.post(
+            return client.post(
                 "/api/v1/windows/batch",
                 content=len(header).to_bytes(4, "little") + header + samples,
                 headers={"Content-Type": "application/octet-stream"},
             )
-            if response.status_code != 200:
-                return 0, f"{response.status_code} {response.text[:200]}"
-            codes = [r["status_code"] for r in response.json()["results"]]
-            bad = [c for c in codes if c != 201]
-            return len(codes) - len(bad), f"per-window {bad}" if bad else ""
         if encoding == "binary":
-            response = client.post(
+            return client.post(
                 "/api/v1/windows",
                 params=metas[0],
                 content=windows[k].tobytes(),
                 headers={"Content-Type": "application/octet-stream"},
             )
-        else:
-            body = json.dumps(metas[0])[:-1] + ', "samples": ' + json_samples[k] + "}"
-            response = client.post(
-                "/api/v1/windows",
-                content=body.encode(),
-                headers={"Content-Type": "application/json"},
-            )
-        if response.status_code != 201:
-            return 0, f"{response.status_code} {response.text[:200]}"
-        return 1, ""
+        body = json.dumps(metas[0])[:-1] + ', "samples": ' + json_samples[k] + "}"
+        return client.post(
+            "/api/v1/windows",
+            content=body.encode(),
+            headers={"Content-Type": "application/json"},
+        )
 
     size = batch_size if encoding == "batch" else 1
 
@@ -265,7 +281,19 @@ def run_load(
         / done[0]
         * 1e3,
         "client_cpu_ms": client / done[0] * 1e3,
+        "server_detect_ms": detect_ms[0] / done[0],
     }
+
+
+def server_timing_ms(header: str, name: str) -> float:
+    """The duration (ms) of metric ``name`` in a Server-Timing header, 0 if absent."""
+    for entry in header.split(","):
+        metric, *params = (part.strip() for part in entry.split(";"))
+        if metric == name:
+            for param in params:
+                if param.startswith("dur="):
+                    return float(param[4:])
+    return 0.0
 
 
 def in_process_ms(database_url: str, windows: list[np.ndarray], n: int = 72) -> tuple[float, float]:
@@ -381,11 +409,13 @@ def bench_database(kind: str, args: argparse.Namespace, windows: list[np.ndarray
                     # the machine's speed drifts (a shared VM): diagnose alone is timed right
                     # before and right after the load, and the two averaged
                     diagnose_alone = (before + diagnose_ms(windows * 3)) / 2
+                    after_idle = diagnose_ms(windows * 3, idle_s=IDLE_S)
                     rows.append(
                         {
                             "database": kind,
                             "encoding": encoding,
                             "diagnose_ms": diagnose_alone,
+                            "diagnose_idle_ms": after_idle,
                             **result,
                         }
                     )
@@ -438,54 +468,62 @@ def main() -> None:
         + ("while the baselines learn" if args.learning else "baselines learned (steady state)")
     )
     print(
-        "CPU per window in ms; overhead = server + PostgreSQL CPU - diagnose alone "
-        "(HTTP, validation, storage, health), diagnose alone timed just before and after each "
-        "run; the clients run on the same cores; batch: latency per request of "
-        f"{args.batch_size} windows."
+        "CPU per window in ms. Overhead = server + PostgreSQL CPU - diagnosis (HTTP, "
+        "validation, storage, health), against two measures of the diagnosis: diagnose alone "
+        "(this process, a loop, timed just before and after each run) and diagnose in the "
+        "server (its thread CPU, from the responses' Server-Timing headers); on a VM a call "
+        "that follows idle time costs more, as diagnose alone with a sleep before each call "
+        "shows. The clients run on the same cores; batch: "
+        f"latency per request of {args.batch_size} windows."
     )
     print(
         "| database | encoding | windows | windows/s | p50 ms | p99 ms | server CPU "
-        "| PostgreSQL CPU | client CPU | diagnose alone | overhead | overhead / diagnose "
+        "| PostgreSQL CPU | client CPU | diagnose alone | overhead / diagnose alone "
+        f"| diagnose alone, {IDLE_S * 1e3:g} ms idle before each | diagnose in the server "
+        "| HTTP + DB | HTTP + DB / diagnose in the server "
         "| service alone (no HTTP, serial) | of which diagnose |"
     )
-    print("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print("|---|---|" + "---:|" * 15)
     for r in rows:
         postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
-        t_diag = r["diagnose_ms"]
-        overhead = r["server_cpu_ms"] + postgres - t_diag
+        cost = r["server_cpu_ms"] + postgres
+        alone, inside = r["diagnose_ms"], r["server_detect_ms"]
         print(
             f"| {r['database']} | {r['encoding']} | {r['windows']} | {r['rate']:.1f} "
             f"| {r['p50_ms']:.0f} | {r['p99_ms']:.0f} | {r['server_cpu_ms']:.1f} "
-            f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {t_diag:.1f} | {overhead:.1f} "
-            f"| {overhead / t_diag:.2f} | {r['service_cpu_ms']:.1f} "
+            f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {alone:.1f} "
+            f"| {(cost - alone) / alone:.2f} | {r['diagnose_idle_ms']:.1f} | {inside:.1f} "
+            f"| {cost - inside:.1f} "
+            f"| {(cost - inside) / inside:.2f} | {r['service_cpu_ms']:.1f} "
             f"| {r['service_diagnose_ms']:.1f} |"
         )
     if args.repeats > 1:
         print(
-            f"\nOver {args.repeats} runs: overhead / diagnose of each run (median, range), and "
-            "from the medians (server + PostgreSQL CPU per window against diagnose alone; the "
-            "diagnose-alone timings drift most on a shared VM, so their median is the steadier "
-            "reference):"
+            f"\nOver {args.repeats} runs, median (range) of overhead / diagnose alone and of "
+            "HTTP + DB / diagnose in the server:"
         )
         for (database, encoding), runs in runs_by_case(rows).items():
-            ratios = [(cost - diag) / diag for cost, diag in runs]
-            cost = float(np.median([c for c, _ in runs]))
-            diag = float(np.median([d for _, d in runs]))
+            alone = [(cost - a) / a for cost, a, _ in runs]
+            inside = [(cost - i) / i for cost, _, i in runs]
             print(
-                f"- {database}, {encoding}: {np.median(ratios):.2f} "
-                f"({min(ratios):.2f}-{max(ratios):.2f}); from the medians "
-                f"({cost:.1f} - {diag:.1f}) / {diag:.1f} = {(cost - diag) / diag:.2f}"
+                f"- {database}, {encoding}: {np.median(alone):.2f} "
+                f"({min(alone):.2f}-{max(alone):.2f}); {np.median(inside):.2f} "
+                f"({min(inside):.2f}-{max(inside):.2f})"
             )
 
 
-def runs_by_case(rows: list[dict]) -> dict[tuple[str, str], list[tuple[float, float]]]:
-    """(server + PostgreSQL CPU, diagnose alone) per window of each run, in ms, by
-    (database, encoding)."""
-    out: dict[tuple[str, str], list[tuple[float, float]]] = {}
+def runs_by_case(
+    rows: list[dict],
+) -> dict[tuple[str, str], list[tuple[float, float, float]]]:
+    """(server + PostgreSQL CPU, diagnose alone, diagnose in the server) per window of each
+    run, in ms, by (database, encoding)."""
+    out: dict[tuple[str, str], list[tuple[float, float, float]]] = {}
     for r in rows:
         postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
         cost = r["server_cpu_ms"] + postgres
-        out.setdefault((r["database"], r["encoding"]), []).append((cost, r["diagnose_ms"]))
+        out.setdefault((r["database"], r["encoding"]), []).append(
+            (cost, r["diagnose_ms"], r["server_detect_ms"])
+        )
     return out
 
 

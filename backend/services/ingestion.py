@@ -45,6 +45,7 @@ from backend.models import (
 from backend.schemas.windows import WindowMeta
 from backend.services.codec import FLOAT32_LE, encode_float32
 from backend.services.health import HealthPolicy, open_alarm_ids, update_health
+from backend.services.timing import detection_timed
 
 STANDARD_GRAVITY_M_S2 = 9.80665
 MIN_SAMPLES = 1024
@@ -171,9 +172,11 @@ def shaft_hz_of(meta: WindowMeta, wheel_radius_m: float) -> float:
 def run_detection(
     samples_m_s2: np.ndarray, fs: float, shaft_hz: float, fault_orders: dict[str, float]
 ) -> Diagnosis:
-    """``backend.detection.diagnose`` with its input errors as 422."""
+    """``backend.detection.diagnose`` with its input errors as 422 (its CPU time counted by
+    :func:`backend.services.timing.detection_timed`)."""
     try:
-        return diagnose(samples_m_s2, fs, shaft_hz, FaultOrders(**fault_orders))
+        with detection_timed():
+            return diagnose(samples_m_s2, fs, shaft_hz, FaultOrders(**fault_orders))
     except DetectionError as exc:
         raise invalid("samples", str(exc)) from exc
 

@@ -42,6 +42,7 @@ from backend.services.ingestion import (
 from backend.services.queued import store_queued_window
 from backend.services.reads import window_detail, window_samples
 from backend.services.stream import WindowStream
+from backend.services.timing import CpuTimings, cpu_timings
 
 log = logging.getLogger("axlewatch.backend.ingest")
 
@@ -63,6 +64,17 @@ BINARY_QUERY = [
 ]
 
 
+SERVER_TIMING = {
+    "Server-Timing": {
+        "description": (
+            "thread CPU time of the request's work (`work`) and of its diagnoses (`detect`), "
+            'ms, e.g. `work;dur=5.1;desc="ingestion thread CPU", detect;dur=3.9;desc=...`'
+        ),
+        "schema": {"type": "string"},
+    }
+}
+
+
 def limits_of(settings: Any) -> Limits:
     return Limits(
         max_samples=settings.max_samples,
@@ -79,8 +91,17 @@ def limits_of(settings: Any) -> Limits:
     summary="Ingest one window: diagnose it (inline) or queue it (queue mode); store it",
     openapi_extra={"requestBody": json_body_schema(), "parameters": BINARY_QUERY},
     responses={
-        200: {"model": WindowResult, "description": "this window_id was stored before"},
-        202: {"model": QueuedResult, "description": "queue mode: stored, diagnosis queued"},
+        200: {
+            "model": WindowResult,
+            "description": "this window_id was stored before",
+            "headers": SERVER_TIMING,
+        },
+        201: {"description": "diagnosed and stored", "headers": SERVER_TIMING},
+        202: {
+            "model": QueuedResult,
+            "description": "queue mode: stored, diagnosis queued",
+            "headers": SERVER_TIMING,
+        },
         404: {"description": "unknown axlebox"},
         409: {"description": "window_id used before for other content"},
         413: {"description": "body too large"},
@@ -100,25 +121,29 @@ async def post_window(
     limits = limits_of(settings)
     query = dict(request.query_params)
 
+    timings = CpuTimings()
+
     def work() -> tuple[dict[str, Any], bool]:
-        if content_type == "application/json":
-            if query:
-                raise ApiError(
-                    422,
-                    "query parameters are for binary windows; put the metadata in the JSON body",
-                    [{"field": f"query.{name}", "message": "not allowed"} for name in query],
-                )
-            data = parse_json_window(body, limits)
-        else:
-            data = parse_binary_window(query, body, limits)
-        if stream is None:
-            return ingest_window(factory, data, policy, request.app.state.slot_cache)
-        return queue_window(factory, stream, data)
+        with cpu_timings(timings):
+            if content_type == "application/json":
+                if query:
+                    raise ApiError(
+                        422,
+                        "query parameters are for binary windows; put the metadata in the JSON "
+                        "body",
+                        [{"field": f"query.{name}", "message": "not allowed"} for name in query],
+                    )
+                data = parse_json_window(body, limits)
+            else:
+                data = parse_binary_window(query, body, limits)
+            if stream is None:
+                return ingest_window(factory, data, policy, request.app.state.slot_cache)
+            return queue_window(factory, stream, data)
 
     limiter = request.app.state.ingest_limiter
     result, created = await anyio.to_thread.run_sync(work, limiter=limiter)
     payload, status = answer(result, created)
-    return JSONResponse(payload, status_code=status)
+    return JSONResponse(payload, status_code=status, headers={"Server-Timing": timings.header()})
 
 
 def window_content_type(request: Request) -> str:
@@ -178,6 +203,7 @@ def answer(result: dict[str, Any], created: bool) -> tuple[dict[str, Any], int]:
     ),
     openapi_extra={"requestBody": batch_body_schema(MAX_BATCH_WINDOWS)},
     responses={
+        200: {"description": "one result per window", "headers": SERVER_TIMING},
         413: {"description": "body too large"},
         415: {"description": "content type neither JSON nor octet-stream"},
         422: {"description": "malformed batch (framing, header, number of windows)"},
@@ -201,12 +227,15 @@ async def post_batch(
     body = await request.body()
     limits = limits_of(settings)
 
+    timings = CpuTimings()
+
     def work() -> list[Outcome]:
-        parse = parse_json_batch if content_type == "application/json" else parse_binary_batch
-        items: list[Item] = parse(body, limits)
-        if stream is None:
-            return ingest_batch(factory, items, policy, request.app.state.slot_cache)
-        return [queued_or_refused(factory, stream, item) for item in items]
+        with cpu_timings(timings):
+            parse = parse_json_batch if content_type == "application/json" else parse_binary_batch
+            items: list[Item] = parse(body, limits)
+            if stream is None:
+                return ingest_batch(factory, items, policy, request.app.state.slot_cache)
+            return [queued_or_refused(factory, stream, item) for item in items]
 
     limiter = request.app.state.ingest_limiter
     outcomes = await anyio.to_thread.run_sync(work, limiter=limiter)
@@ -221,7 +250,7 @@ async def post_batch(
         results.append(item)
     counts = Counter(item["status_code"] for item in results)
     log.info("batch of %d windows: %s", len(results), dict(counts))
-    return JSONResponse({"results": results})
+    return JSONResponse({"results": results}, headers={"Server-Timing": timings.header()})
 
 
 @router.get(
