@@ -471,19 +471,19 @@ def main() -> None:
         "CPU per window in ms. Overhead = server + PostgreSQL CPU - diagnosis (HTTP, "
         "validation, storage, health), against two measures of the diagnosis: diagnose alone "
         "(this process, a loop, timed just before and after each run) and diagnose in the "
-        "server (its thread CPU, from the responses' Server-Timing headers); on a VM a call "
-        "that follows idle time costs more, as diagnose alone with a sleep before each call "
-        "shows. The clients run on the same cores; batch: "
+        "server (its thread CPU, from the responses' Server-Timing headers), which runs 20-35 % "
+        "slower there; HTTP + DB = server + PostgreSQL CPU - diagnose in the server. The "
+        "clients run on the same cores; batch: "
         f"latency per request of {args.batch_size} windows."
     )
     print(
         "| database | encoding | windows | windows/s | p50 ms | p99 ms | server CPU "
         "| PostgreSQL CPU | client CPU | diagnose alone | overhead / diagnose alone "
         f"| diagnose alone, {IDLE_S * 1e3:g} ms idle before each | diagnose in the server "
-        "| HTTP + DB | HTTP + DB / diagnose in the server "
+        "| HTTP + DB | HTTP + DB / diagnose in the server | HTTP + DB / diagnose alone "
         "| service alone (no HTTP, serial) | of which diagnose |"
     )
-    print("|---|---|" + "---:|" * 15)
+    print("|---|---|" + "---:|" * 16)
     for r in rows:
         postgres = r["postgres_cpu_ms"] if r["database"] == "postgresql" else 0.0
         cost = r["server_cpu_ms"] + postgres
@@ -494,22 +494,29 @@ def main() -> None:
             f"| {postgres:.1f} | {r['client_cpu_ms']:.1f} | {alone:.1f} "
             f"| {(cost - alone) / alone:.2f} | {r['diagnose_idle_ms']:.1f} | {inside:.1f} "
             f"| {cost - inside:.1f} "
-            f"| {(cost - inside) / inside:.2f} | {r['service_cpu_ms']:.1f} "
+            f"| {ratio(cost - inside, inside)} | {ratio(cost - inside, alone)} "
+            f"| {r['service_cpu_ms']:.1f} "
             f"| {r['service_diagnose_ms']:.1f} |"
         )
     if args.repeats > 1:
         print(
-            f"\nOver {args.repeats} runs, median (range) of overhead / diagnose alone and of "
-            "HTTP + DB / diagnose in the server:"
+            f"\nOver {args.repeats} runs, median (range) of overhead / diagnose alone, of "
+            "HTTP + DB / diagnose in the server and of HTTP + DB / diagnose alone:"
         )
         for (database, encoding), runs in runs_by_case(rows).items():
             alone = [(cost - a) / a for cost, a, _ in runs]
-            inside = [(cost - i) / i for cost, _, i in runs]
-            print(
-                f"- {database}, {encoding}: {np.median(alone):.2f} "
-                f"({min(alone):.2f}-{max(alone):.2f}); {np.median(inside):.2f} "
-                f"({min(inside):.2f}-{max(inside):.2f})"
+            inside = [(cost - i) / i if i > 0 else float("nan") for cost, _, i in runs]
+            work = [(cost - i) / a if i > 0 else float("nan") for cost, a, i in runs]
+            summary = "; ".join(
+                f"{np.median(v):.2f} ({min(v):.2f}-{max(v):.2f})" for v in (alone, inside, work)
             )
+            print(f"- {database}, {encoding}: {summary}")
+
+
+def ratio(part: float, whole: float) -> str:
+    """``part / whole`` to 2 decimals, or "–" without a whole (a server that sends no
+    Server-Timing header reports no diagnosis time)."""
+    return f"{part / whole:.2f}" if whole > 0 else "–"
 
 
 def runs_by_case(

@@ -33,7 +33,9 @@ class CpuTimings:
 
 @contextmanager
 def cpu_timings(timings: CpuTimings) -> Iterator[CpuTimings]:
-    """Add to ``timings`` the thread CPU time of the block and of the diagnoses run in it."""
+    """Add to ``timings`` the thread CPU time of the block and of the diagnoses run in it on
+    this thread; a nested ``cpu_timings`` block's diagnoses count in the nested timings only
+    (its work counts in both)."""
     outer = getattr(_active, "timings", None)
     _active.timings = timings
     started = time.thread_time()
@@ -46,7 +48,8 @@ def cpu_timings(timings: CpuTimings) -> Iterator[CpuTimings]:
 
 @contextmanager
 def detection_timed() -> Iterator[None]:
-    """Count the block's thread CPU time as diagnosis in the enclosing ``cpu_timings``."""
+    """Count the block's thread CPU time as diagnosis in the innermost enclosing
+    ``cpu_timings`` of this thread (nowhere if there is none)."""
     timings = getattr(_active, "timings", None)
     started = time.thread_time()
     try:

@@ -29,6 +29,7 @@ from backend.services.stream import WindowStream
 from tests.backend.conftest import headers, make_settings, train_body, window_json
 from tests.backend.queue_helpers import TEST_REDIS_URL, stream  # noqa: F401  (fixture)
 from tests.backend.signals import healthy, outer_race_fault
+from tests.backend.test_server_timing import timings_of
 
 WINDOWS = "/api/v1/windows"
 BOX = "T01-C1-B1-A1-L"
@@ -129,6 +130,7 @@ def test_post_queues_and_a_worker_diagnoses_once(
     first = queue_client.post(WINDOWS, json=body, headers=ingest)
     assert first.status_code == 202, first.text
     assert first.json()["status"] == "queued" and first.json()["error"] is None
+    assert timings_of(first.headers["Server-Timing"])["detect"] == 0  # the workers diagnose
     again = queue_client.post(WINDOWS, json=body, headers=ingest)
     assert again.status_code == 200 and again.json()["status"] == "queued"
     status = queue_client.get("/api/v1/queue", headers=read).json()

@@ -7,6 +7,7 @@ import re
 import threading
 
 import numpy as np
+import pytest
 from fastapi.testclient import TestClient
 
 from backend.services.timing import CpuTimings, cpu_timings, detection_timed
@@ -31,11 +32,16 @@ def timings_of(header: str) -> dict[str, float]:
 def test_a_diagnosed_window_reports_its_diagnosis_cpu_within_the_work(
     client: TestClient, keys: dict[str, str], train: dict
 ) -> None:
-    response = client.post(WINDOWS, json=window_json(healthy(1)), headers=headers(keys["ingest"]))
+    body = window_json(healthy(1))
+    response = client.post(WINDOWS, json=body, headers=headers(keys["ingest"]))
     assert response.status_code == 201, response.text
     timings = timings_of(response.headers["Server-Timing"])
     assert set(timings) == {"work", "detect"}
     assert 0 < timings["detect"] <= timings["work"]
+    again = client.post(WINDOWS, json=body, headers=headers(keys["ingest"]))
+    assert again.status_code == 200, again.text
+    timings = timings_of(again.headers["Server-Timing"])
+    assert 0 <= timings["detect"] <= timings["work"] and timings["work"] > 0
 
 
 def test_a_batch_reports_the_cpu_of_all_its_diagnoses_and_none_when_none_ran(
@@ -75,7 +81,20 @@ def test_a_diagnosis_counts_in_the_innermost_timings_of_its_own_thread_only() ->
         diagnosis_elsewhere()
     assert 0 < inner.detect_s <= inner.work_s <= outer.work_s
     assert 0 < outer.detect_s <= outer.work_s
+    seen = (CpuTimings(**vars(inner)), CpuTimings(**vars(outer)))
     diagnosis_elsewhere()  # outside any cpu_timings: counted nowhere, no error
+    assert (inner, outer) == seen
     assert CpuTimings().header() == (
         'work;dur=0.000;desc="ingestion thread CPU", detect;dur=0.000;desc="diagnosis CPU"'
     )
+
+
+def test_a_failing_block_still_counts_its_work_and_restores_the_enclosing_timings() -> None:
+    outer, failed = CpuTimings(), CpuTimings()
+    with cpu_timings(outer):
+        with pytest.raises(ValueError), cpu_timings(failed):
+            busy()
+            raise ValueError("refused")
+        diagnosis_elsewhere()
+    assert failed.work_s > 0 and failed.detect_s == 0
+    assert outer.detect_s > 0  # counted in the enclosing timings again after the failure
