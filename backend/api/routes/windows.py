@@ -5,7 +5,8 @@ from __future__ import annotations
 import logging
 import uuid
 from collections import Counter
-from typing import Annotated, Any, Literal
+from collections.abc import Callable
+from typing import Annotated, Any, Literal, TypeVar
 
 import anyio.to_thread
 import redis
@@ -45,6 +46,7 @@ from backend.services.stream import WindowStream
 from backend.services.timing import CpuTimings, cpu_timings
 
 log = logging.getLogger("axlewatch.backend.ingest")
+T = TypeVar("T")
 
 router = APIRouter(prefix="/api/v1/windows", tags=["windows"])
 WindowResult = IngestResult | QueuedResult
@@ -121,29 +123,37 @@ async def post_window(
     limits = limits_of(settings)
     query = dict(request.query_params)
 
-    timings = CpuTimings()
-
     def work() -> tuple[dict[str, Any], bool]:
-        with cpu_timings(timings):
-            if content_type == "application/json":
-                if query:
-                    raise ApiError(
-                        422,
-                        "query parameters are for binary windows; put the metadata in the JSON "
-                        "body",
-                        [{"field": f"query.{name}", "message": "not allowed"} for name in query],
-                    )
-                data = parse_json_window(body, limits)
-            else:
-                data = parse_binary_window(query, body, limits)
-            if stream is None:
-                return ingest_window(factory, data, policy, request.app.state.slot_cache)
-            return queue_window(factory, stream, data)
+        if content_type == "application/json":
+            if query:
+                raise ApiError(
+                    422,
+                    "query parameters are for binary windows; put the metadata in the JSON body",
+                    [{"field": f"query.{name}", "message": "not allowed"} for name in query],
+                )
+            data = parse_json_window(body, limits)
+        else:
+            data = parse_binary_window(query, body, limits)
+        if stream is None:
+            return ingest_window(factory, data, policy, request.app.state.slot_cache)
+        return queue_window(factory, stream, data)
 
-    limiter = request.app.state.ingest_limiter
-    result, created = await anyio.to_thread.run_sync(work, limiter=limiter)
+    (result, created), timings = await in_ingest_thread(request, work)
     payload, status = answer(result, created)
     return JSONResponse(payload, status_code=status, headers={"Server-Timing": timings.header()})
+
+
+async def in_ingest_thread(request: Request, work: Callable[[], T]) -> tuple[T, CpuTimings]:
+    """``work`` run in one of the app's ingestion threads (``INGEST_THREADS`` at once): its
+    result and its CPU timings, for the ``Server-Timing`` header."""
+    timings = CpuTimings()
+
+    def timed() -> T:
+        with cpu_timings(timings):
+            return work()
+
+    result = await anyio.to_thread.run_sync(timed, limiter=request.app.state.ingest_limiter)
+    return result, timings
 
 
 def window_content_type(request: Request) -> str:
@@ -227,18 +237,14 @@ async def post_batch(
     body = await request.body()
     limits = limits_of(settings)
 
-    timings = CpuTimings()
-
     def work() -> list[Outcome]:
-        with cpu_timings(timings):
-            parse = parse_json_batch if content_type == "application/json" else parse_binary_batch
-            items: list[Item] = parse(body, limits)
-            if stream is None:
-                return ingest_batch(factory, items, policy, request.app.state.slot_cache)
-            return [queued_or_refused(factory, stream, item) for item in items]
+        parse = parse_json_batch if content_type == "application/json" else parse_binary_batch
+        items: list[Item] = parse(body, limits)
+        if stream is None:
+            return ingest_batch(factory, items, policy, request.app.state.slot_cache)
+        return [queued_or_refused(factory, stream, item) for item in items]
 
-    limiter = request.app.state.ingest_limiter
-    outcomes = await anyio.to_thread.run_sync(work, limiter=limiter)
+    outcomes, timings = await in_ingest_thread(request, work)
     results = []
     for index, (outcome, created) in enumerate(outcomes):
         if isinstance(outcome, ApiError):
