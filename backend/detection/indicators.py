@@ -344,16 +344,14 @@ def _interpolate(
 ) -> tuple[np.ndarray, np.ndarray]:
     """Linear interpolation of ``table`` (``_tail_table``) at grid ``position`` (>= 0) of the
     row starting at ``offset`` (row * TABLE_POINTS; broadcast against ``position``); and
-    where the position lies beyond the grid (those take a far table or the exact function)."""
-    shape = np.broadcast_shapes(position.shape, np.shape(offset))
-    if shape != position.shape:
-        position = np.broadcast_to(position, shape)
+    where the position lies beyond the grid (those take a far table or the exact function;
+    of ``position``'s shape, to be broadcast against the values)."""
     beyond = position >= TABLE_POINTS - 1
     i = np.minimum(position, TABLE_POINTS - 2).astype(np.intp)
-    out = np.subtract(position, i, dtype=float)  # the fraction of the step
-    i += offset
-    at = np.take(table, i)
-    out *= at.imag
+    fraction = np.subtract(position, i, dtype=float)  # the fraction of the step
+    i = np.add(i, offset, dtype=np.intp)
+    at = table.take(i)
+    out = fraction * at.imag
     out += at.real
     return out, beyond
 
@@ -369,12 +367,13 @@ def line_log_p(ratio: np.ndarray, width: np.ndarray | int, n: int) -> np.ndarray
     out, beyond = _interpolate(_sum_tail_table(n), ratio / TABLE_STEP, offset)
     if beyond.any():
         beyond = np.broadcast_to(beyond, out.shape)
-        ratio, offset = np.broadcast_arrays(ratio, offset)
-        far = np.log(ratio[beyond] / LINE_TABLE_TOP) / FAR_LOG_STEP
-        values, further = _interpolate(_sum_tail_far_table(n), far, offset[beyond])
+        ratios = np.broadcast_to(ratio, out.shape)[beyond]
+        offsets = np.broadcast_to(offset, out.shape)[beyond]
+        far = np.log(ratios / LINE_TABLE_TOP) / FAR_LOG_STEP
+        values, further = _interpolate(_sum_tail_far_table(n), far, offsets)
         if further.any():
-            rows = offset[beyond][further] // TABLE_POINTS
-            values[further] = log_tail_sum_median_ratio(ratio[beyond][further], rows + 1, n)
+            rows = offsets[further] // TABLE_POINTS
+            values[further] = log_tail_sum_median_ratio(ratios[further], rows + 1, n)
         out[beyond] = values
     return out
 
@@ -390,12 +389,13 @@ def comb_log_p(fisher: np.ndarray, n_lines: np.ndarray) -> np.ndarray:
     x = np.maximum(fisher, 0.0)
     offset = (np.minimum(lines, CHI2_MAX_LINES) - 1) * TABLE_POINTS
     out, beyond = _interpolate(_chi2_tail_table(), x / (TABLE_STEP * CHI2_SCALE), offset)
+    exact = lines > CHI2_MAX_LINES
     if beyond.any():
         beyond = np.broadcast_to(beyond, out.shape)
-        sums, offsets = np.broadcast_arrays(x, offset)
-        far = (sums[beyond] - CHI2_TABLE_TOP) / FAR_CHI2_STEP
-        out[beyond] = _interpolate(_chi2_tail_far_table(), far, offsets[beyond])[0]
-    exact = (x >= CHI2_FAR_TOP) | (lines > CHI2_MAX_LINES)
+        far = (np.broadcast_to(x, out.shape)[beyond] - CHI2_TABLE_TOP) / FAR_CHI2_STEP
+        offsets = np.broadcast_to(offset, out.shape)[beyond]
+        out[beyond] = _interpolate(_chi2_tail_far_table(), far, offsets)[0]
+        exact = exact | (x >= CHI2_FAR_TOP)  # such sums lie beyond the first table too
     if exact.any():
         exact = np.broadcast_to(exact, out.shape)
         sums, counts = np.broadcast_arrays(x, lines)
