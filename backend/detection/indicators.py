@@ -742,8 +742,9 @@ def floor_curve(power: np.ndarray) -> np.ndarray:
         if not finite.any():
             out[b] = np.inf
             continue
-        out[b] = np.interp(bins, centres[finite], medians[b, finite])
-        out[b, bins > centres[finite][-1] + FLOOR_BLOCK // 2] = np.inf
+        known = centres[finite]
+        out[b] = np.interp(bins, known, medians[b, finite])
+        out[b, known[-1] + FLOOR_BLOCK // 2 + 1 :] = np.inf
     return out
 
 
@@ -808,8 +809,7 @@ def scan(
     np.maximum(floors, 1e-300, out=floors)
     cumulative = cumulative_power(power)
     line = window_sum(cumulative, layout.start, layout.width)
-    valid = np.broadcast_to(bands.valid[:, None, :], line.shape)
-    ratio = np.divide(line, floors, out=np.zeros_like(line), where=valid)
+    ratio = np.divide(line, floors, out=np.zeros_like(line), where=bands.valid[:, None, :])
     log_p = line_log_p(ratio, layout.width, FLOOR_BLOCK)
     shaft_log_p = log_p[:, :, layout.shaft_cols]
     comb = shaft_comb(layout, bands.valid, shaft_log_p, math.log(shaft_probability))
