@@ -117,14 +117,17 @@ def squared_envelope_spectra(
         for r, b in enumerate(rows):
             shifted[r, :width] = spectrum[bands[b][0] : bands[b][1]]
         z = sfft.ifft(shifted, axis=1, overwrite_x=True)
-        squared = z.real * z.real + z.imag * z.imag
+        squared = z.real * z.real
+        squared += z.imag * z.imag
         if gate is not None:
             level = median(squared[:, ::GATE_STRIDE], axis=1) * gate
             np.minimum(squared, level[:, None], out=squared)
         mean = squared.sum(axis=1) / m  # pairwise sum: float32 is ample
         squared -= mean[:, None]
         ses = sfft.rfft(squared, axis=1, overwrite_x=True)[:, : top + 1]
-        power[rows, : top + 1] = ses.real * ses.real + ses.imag * ses.imag
+        ses_power = ses.real * ses.real
+        ses_power += ses.imag * ses.imag
+        power[rows, : top + 1] = ses_power
         lengths[rows] = top + 1
         dc[rows] = mean.astype(float) * m
     return EnvelopeSpectra(
