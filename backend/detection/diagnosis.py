@@ -330,14 +330,14 @@ def diagnose(
     sensor = sample_fault(checked.signal, fs, checked.hi, checked.lo)
     n = checked.signal.size
     duration = n / fs
-    # the window centred and scaled to a peak of 1 (a copy of the caller's window, tapered
-    # in place below): every step below is then free of over- and underflow, also in the
-    # single-precision envelope path; amplitudes are scaled back where they are reported
+    # the window centred and scaled to a peak of 1 (a copy of the caller's window): every
+    # step below is then free of over- and underflow, also in the single-precision
+    # envelope path; amplitudes are scaled back where they are reported
     scale = checked.scale if checked.scale > 0 else 1.0
     signal = checked.signal - checked.mean
     signal *= 1.0 / scale
     features = rescaled(time_features(signal, centred=True), scale)
-    centred = signal.copy()  # before gating and taper: the wheel-flat impact train
+    centred = signal  # before gating and taper (neither in place): the wheel-flat impact train
     if tracked:
         assert series is not None
         signal, shaft = angle_resample(signal, fs, series)
@@ -348,8 +348,7 @@ def diagnose(
         else:
             hi, lo = (checked.hi - checked.mean) / scale, (checked.lo - checked.mean) / scale
         signal, gated = gate_impacts(signal, fs, hi, lo)
-    signal *= end_taper(n)
-    tapered = sfft.rfft(signal)
+    tapered = sfft.rfft(signal * end_taper(n))
     if sensor is None and config.sensor_noise_density is not None:
         power = np.abs(tapered[1 : n // 2]) ** 2 * scale**2
         window_power = float(np.sum(end_taper(n) ** 2))
