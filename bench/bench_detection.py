@@ -15,7 +15,11 @@ and for the 11 bands the automatic path scores.
 Run: ``.venv/bin/python bench/bench_detection.py``; ``--compare REF`` measures the
 detector of git revision REF (its ``backend/`` exported to a temporary directory) and this
 one in turn, in alternating subprocesses of this run (two rounds each), and prints both, so
-old and new are measured under the same load of a shared machine.
+old and new are measured under the same load of a shared machine. The service's image sets
+glibc's malloc tunables (``GLIBC_TUNABLES`` in the Dockerfile: without them the automatic
+path's temporaries are mapped and unmapped every call, page faults counted as process
+time); run with the same variable exported to measure that configuration (it is passed on
+to the subprocesses of ``--compare``); the first line says whether it is set.
 """
 
 from __future__ import annotations
@@ -190,6 +194,7 @@ def main() -> None:
         },
     )
     t_fft, t_fixed, t_auto = times["fft"], times["fixed"], times["auto"]
+    print(f"GLIBC_TUNABLES: {os.environ.get('GLIBC_TUNABLES', 'unset')}")
     print(f"window: {x.size} samples (1 s at {FS:g} Hz), numpy {np.__version__}")
     print(f"one numpy.fft.rfft:      {t_fft * 1e6:8.1f} us")
     print(f"diagnose, fixed band: {t_fixed * 1e3:6.2f} ms = {t_fixed / t_fft:5.1f} x (target 8)")
