@@ -27,10 +27,11 @@ RUN pip install --no-deps . && pip check \
     && pip uninstall --yes --quiet pip setuptools
 
 FROM python:3.11-slim-bookworm AS runtime
-# glibc malloc: blocks up to 4 MB from the heap, up to 16 MB of free heap kept; by default
-# the automatic-band detector's temporaries (0.1-1 MB arrays) are mapped and unmapped on
-# every window, ~680 page faults and ~2 ms of system time a window (docs/performance.md,
-# "Issue 16: the speed of the whole detector, session 7")
+# glibc malloc: blocks up to 4 MB from the heap, up to 16 MB of free heap kept; by default,
+# depending on what the process allocated before, the automatic-band detector's temporaries
+# (0.1-1 MB arrays) are mapped and unmapped on every window: ~680 page faults and ~2 ms of
+# system time a window (docs/performance.md, "Issue 16: the speed of the whole detector,
+# session 7")
 ENV PYTHONUNBUFFERED=1 PYTHONDONTWRITEBYTECODE=1 \
     PATH=/opt/axlewatch/bin:$PATH \
     AXLEWATCH_DATA_DIR=/var/lib/axlewatch NUMBA_CACHE_DIR=/var/lib/axlewatch/numba-cache \
