@@ -75,6 +75,7 @@ from backend.detection.wheel import (
     angle_energy,
     flat_effect,
     wheel_flat,
+    wheel_order_lines,
     wheel_polygon,
 )
 
@@ -377,11 +378,21 @@ def diagnose(
     )
     n_tests = len(DECISION_FAULTS) * len(candidates)
     corrections = n_tests * evidence.layout.relative.size
-    evaluation = evaluate(
-        evidence,
-        competitors={"bpfo": "bpfi", "bpfi": "bpfo"},
-        rival_log_p=math.log(config.warning_probability / corrections),
+    competitors = {"bpfo": "bpfi", "bpfi": "bpfo"}
+    rival_log_p = math.log(config.warning_probability / corrections)
+    evaluation = evaluate(evidence, competitors, rival_log_p)
+    # a race that reaches a call in a band is tested against integer wheel orders there
+    calls = evaluation.decision[:, : len(DECISION_FAULTS)] + math.log(n_tests) < math.log(
+        config.warning_probability
     )
+    if calls.any():
+        explained = wheel_order_lines(
+            evidence,
+            dict(zip(DECISION_FAULTS, calls.T, strict=True)),
+            config.shaft_search,
+            math.log(config.warning_probability),
+        )
+        evaluation = evaluate(evidence, competitors, rival_log_p, explained)
     chosen = int(np.argmin(evaluation.decision[:, : len(DECISION_FAULTS)].min(axis=1)))
     indicators = build_indicators(
         evidence,
@@ -526,7 +537,8 @@ def _untested(
         )
     if shared:
         reasons.append(
-            f"lines shared: the other race's comb explains the lines of {' and '.join(shared)}"
+            "lines shared: the other race's comb or integer wheel orders explain the lines "
+            f"of {' and '.join(shared)}"
         )
     return "; ".join(reasons) or None
 

@@ -922,7 +922,10 @@ def _rival_columns(
 
 
 def evaluate(
-    evidence: CombScan, competitors: dict[str, str], rival_log_p: float = 0.0
+    evidence: CombScan,
+    competitors: dict[str, str],
+    rival_log_p: float = 0.0,
+    explained: np.ndarray | None = None,
 ) -> Evaluation:
     """Best comb of each family in each band; a family named in ``competitors`` loses the
     lines near its competitor's best comb, where that comb's ln p-value (uncorrected, all
@@ -934,6 +937,7 @@ def evaluate(
     lines of a real defect are smeared by the slip wandering within the window (by up to
     half the slip tolerance), and the more so the higher the harmonic, so a strong rival's
     higher harmonics (beyond those tested) are not taken for this family's lines.
+    ``explained`` (B, C, J) marks lines shared for another cause (``wheel_order_lines``).
     """
     layout, bands = evidence.layout, evidence.bands
     n_combs = np.full(bands.valid.shape[0], layout.relative.size)
@@ -963,6 +967,8 @@ def evaluate(
         tolerance = SHARED_BINS + k * g * (0.5 * layout.slip)
         near = (np.abs(shifted - k * g) - tolerance).min(axis=0) <= 0
         shared[:, :, cols] = near & strong[:, None, :]
+    if explained is not None:
+        shared |= explained
     counted, n_lines = counted_lines(plain & ~shared, layout.table)
     combs = evidence.best_combs(
         counted, n_lines, len(competitors), _combs_of_known_shaft(layout, evidence.shaft)

@@ -73,12 +73,17 @@ from typing import Literal
 
 import numpy as np
 import scipy.fft as sfft
+from scipy.ndimage import minimum_filter1d
 from scipy.special import gammaincc
 
 from backend.detection.indicators import (
     FLOOR_BLOCK,
+    MAX_WIDTH,
+    SHARED_BINS,
+    WIDTH_GROWTH,
     CombScan,
     comb_log_p,
+    cumulative_power,
     floor_curve,
     line_log_p,
 )
@@ -98,6 +103,9 @@ TRAIN_MIN_ORDERS = 3
 TRAIN_LINE_P = 1e-3
 FLAT_LINE_P = 0.01
 POLYGON_ORDERS = tuple(range(2, 21))
+# shaft-rate sidebands each side of a race line left out of the wheel-order test: a race's
+# modulation (the inner race's load zone) makes sidebands at multiples of the shaft rate
+WHEEL_ORDER_SIDEBANDS = 2
 WheelStatus = Literal["ok", "warning", "alarm"]
 
 
@@ -422,3 +430,112 @@ def wheel_polygon(
     rest = float(row[1:].sum())
     train_log_p = float(comb_log_p(np.array([rest]), np.array([row.size - 1]))[0])
     return polygon, -(train_log_p + math.log(relative.size)) / math.log(10)
+
+
+def _proper_divisors(k: int) -> tuple[int, ...]:
+    """The divisors d < k of ``k``."""
+    return tuple(d for d in range(1, k) if k % d == 0)
+
+
+def _integer_combs(
+    cumulative: np.ndarray,
+    floors: np.ndarray,
+    lengths: np.ndarray,
+    rate_bins: np.ndarray,
+    own_orders: np.ndarray,
+    own_bins: np.ndarray,
+    k: int,
+) -> np.ndarray:
+    """ln p-value (B, G) of the best comb of integer orders m d of each rate of
+    ``rate_bins`` (G, SES bins) in each band's SES (``cumulative`` sums and ``floors`` as
+    in ``indicators.scan``, ``lengths`` valid bins), d a proper divisor of ``k``: each
+    order read over its 2 nearest bins against its floor, Fisher over the orders with the
+    strongest left out (as the shaft comb), corrected for the divisors tried. An order
+    within ``own_bins`` of one of ``own_orders`` (the race's own lines) is left out."""
+    orders = np.arange(1, int(lengths.max() / rate_bins.min()) + 2.0)
+    gap = np.abs(orders[:, None] - own_orders[None, :])
+    clear = (gap[None] * rate_bins[:, None, None] > own_bins).all(axis=2)  # (G, M)
+    positions = rate_bins[:, None] * orders[None, :]
+    start = np.minimum(np.maximum(np.ceil(positions - 1.0).astype(int), 1), floors.shape[1] - 3)
+    valid = clear[None] & (start + 2 < lengths[:, None, None])  # (B, G, M)
+    line = cumulative[:, start + 2] - cumulative[:, start]
+    floor = floors[:, start]
+    ratio = np.divide(line, floor, out=np.zeros_like(line), where=valid & (floor > 0))
+    terms = np.where(valid, -2.0 * line_log_p(ratio, 2, FLOOR_BLOCK), 0.0)
+    divisors = _proper_divisors(k)
+    best = np.zeros(terms.shape[:2])
+    for d in divisors:  # orders d, 2d, ...: columns d - 1, 2d - 1, ...
+        sub = terms[:, :, d - 1 :: d]
+        rest = sub.sum(axis=2) - sub.max(axis=2, initial=0.0)
+        n_lines = valid[:, :, d - 1 :: d].sum(axis=2) - 1
+        np.minimum(best, comb_log_p(rest, n_lines), out=best)
+    return best + math.log(len(divisors))
+
+
+def wheel_order_combs(
+    evidence: CombScan, family: int, bands: np.ndarray, search: float, present_log_p: float
+) -> np.ndarray:
+    """(b, C): in the SES of ``bands`` (b indices), the combs of race ``family`` whose lines
+    integer wheel orders explain better than the race (issue 16: a wheel flat's comb of
+    integer orders matched by the BPFI comb). The race's order n lies near the whole order
+    k = round(n): comb c (shaft rate f' = ``relative[c]`` times the nominal rate) has its
+    lines h n f' + s f' at the orders h k + s k / n of the rate f_k = n f' / k, within the
+    slip tolerance of integer orders. Comb c is explained when f_k lies in the shaft search
+    range (``search``) and the best comb of integer orders (``_integer_combs``; the race's
+    lines h n + s, every harmonic h >= 0 and |s| <= ``WHEEL_ORDER_SIDEBANDS``, left out,
+    within ``SHARED_BINS``
+    plus both lines' half widths plus half the slip tolerance) of a rate within half a comb
+    step plus one bin at order k of f_k is present (ln p, corrected for the rates tried,
+    below ``present_log_p``) and stronger than the same comb at a rate as near the race's
+    own shaft rate f': a wheel-order source (a flat's impacts) makes the other orders of
+    f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'."""
+    layout = evidence.layout
+    shaft_bins = layout.shaft_hz / layout.step_hz
+    n = layout.families[family].fault_hz / layout.shaft_hz
+    k = round(n)
+    relative = layout.relative
+    explained = np.zeros((bands.size, relative.size), dtype=bool)
+    alias = n / k if k >= 2 else 1.0
+    in_range = np.abs(alias * relative - 1.0) <= search
+    if alias == 1.0 or not in_range.any():
+        return explained
+    power = evidence.power[bands]
+    cumulative, floors = cumulative_power(power), floor_curve(power)
+    lengths = np.isfinite(power).sum(axis=1)
+    top = float(lengths.max())
+    step = 1.0 / top  # relative rate step: the highest order moves by about one bin
+    grid = np.arange(1 - search, 1 + search + step, step)
+    harmonics = np.arange(0.0, top / (shaft_bins * (1 - search) * n) + 2)[:, None]
+    own = harmonics * n + np.arange(-WHEEL_ORDER_SIDEBANDS, WHEEL_ORDER_SIDEBANDS + 1.0)
+    width = np.minimum(2 + WIDTH_GROWTH * np.maximum(harmonics - 1, 0), MAX_WIDTH)
+    reach = SHARED_BINS + 1 + width / 2 + harmonics * n * shaft_bins * layout.slip / 2
+    keep = own > 0
+    own, reach = own[keep], np.broadcast_to(reach, keep.shape)[keep]
+    combs = (cumulative, floors, lengths)
+    wheel = _integer_combs(*combs, grid * shaft_bins, own / alias, reach, k)
+    race = _integer_combs(*combs, grid * shaft_bins / alias, own, reach, k)
+    comb_step = float(relative[1] - relative[0]) if relative.size > 1 else 0.0
+    window = 2 * math.ceil((comb_step / 2 + 1.0 / (k * shaft_bins)) / step) + 1
+    wheel = minimum_filter1d(wheel, window, axis=1, mode="nearest") + math.log(window)
+    race = minimum_filter1d(race, window, axis=1, mode="nearest") + math.log(window)
+    at = np.clip(np.rint((alias * relative - grid[0]) / step).astype(int), 0, grid.size - 1)
+    explained = (wheel[:, at] < present_log_p) & (wheel[:, at] < race[:, at])
+    return explained & in_range[None, :]
+
+
+def wheel_order_lines(
+    evidence: CombScan, calls: dict[str, np.ndarray], search: float, present_log_p: float
+) -> np.ndarray:
+    """(B, C, J): the lines of the combs of each race of ``calls`` (name: (B) the bands
+    where it reaches a call) that integer wheel orders explain there
+    (``wheel_order_combs``), to be counted as shared (``indicators.evaluate``). Only a
+    race's call needs the test: removing a race's combs can only weaken that race."""
+    layout = evidence.layout
+    out = np.zeros(evidence.log_p.shape, dtype=bool)
+    for f, family in enumerate(layout.families):
+        bands = np.flatnonzero(calls.get(family.name, False))
+        if bands.size:
+            cols = np.flatnonzero(layout.table.family == f)
+            explained = wheel_order_combs(evidence, f, bands, search, present_log_p)
+            out[np.ix_(bands, np.arange(layout.relative.size), cols)] = explained[:, :, None]
+    return out

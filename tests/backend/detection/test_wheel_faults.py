@@ -85,6 +85,42 @@ def test_a_wheel_flat_is_named_and_never_a_race_fault(speed_factor: float) -> No
     assert set(data["wheel"]) == {"wheel_flat", "wheel_polygon"}
 
 
+@pytest.mark.parametrize("error", [0.03, -0.03])
+def test_a_flat_is_not_read_as_an_inner_race_of_whole_order(error: float) -> None:
+    """The railway flat (10 x noise) with the rate given 3 % off: the BPFI comb (12.1 orders)
+    can fit a shaft rate f' at which its lines are the flat's integer orders 11, 12, 13, 23,
+    ... of f_k = 12.1 f' / 12 (seeds 805 and 809 raised an inner-race alarm at both errors
+    before the wheel-order test, ``wheel.wheel_order_combs``); no window names a race now,
+    and the flat is named in every one."""
+    found = [
+        diagnose(
+            railway_window("none", seed=800 + s, flat_level=10.0, shaft_hz=SHAFT_HZ),
+            FS,
+            SHAFT_HZ * (1 + error),
+            ORDERS,
+        )
+        for s in range(10)
+    ]
+    assert all(d.fault == "none" and d.wheel_fault == "wheel_flat" for d in found)
+
+
+@pytest.mark.parametrize("fault", ["outer", "inner"])
+def test_a_race_fault_beside_a_flat_on_its_own_wheel_keeps_its_alarm(fault: str) -> None:
+    """A race defect at -10 dB and a flat (10 x noise) on the same wheelset, the rate given
+    3 % off: the flat's integer orders are orders of the race's own shaft rate, so the
+    wheel-order test leaves the race alone: the right alarm in 10 of 10 windows."""
+    found = [
+        diagnose(
+            railway_window(fault, seed=900 + s, flat_level=10.0, shaft_hz=SHAFT_HZ),
+            FS,
+            SHAFT_HZ * 1.03,
+            ORDERS,
+        )
+        for s in range(10)
+    ]
+    assert all(d.status == "alarm" and d.fault == fault for d in found)
+
+
 def test_angle_energy_of_an_impact_train_and_of_noise() -> None:
     """Impacts once per revolution (rate given 3 % off): the rate is found, the energy sits
     at one wheel angle; a sinusoid at order 20 and white noise spread theirs evenly."""
