@@ -343,18 +343,19 @@ def wheel_flat(
 
 @functools.lru_cache(maxsize=64)
 def _polygon_lines(
-    df: float, size: int, shaft_hz: float, search: float, known: bool
+    df: float, size: int, shaft_hz: float, spread: float
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The relative shaft rates ``wheel_polygon`` tries (R), the positions (R, orders) of
-    the ``POLYGON_ORDERS`` lines in bins of ``df`` Hz, the lower of each line's 2 nearest
-    bins (within a spectrum of ``size`` bins) and whether the line lies inside it; cached
+    """The relative shaft rates ``wheel_polygon`` tries (R: +-``spread``, in steps that
+    move the highest order by at most one bin), the positions (R, orders) of the
+    ``POLYGON_ORDERS`` lines in bins of ``df`` Hz, the lower of each line's 2 nearest bins
+    (within a spectrum of ``size`` bins) and whether the line lies inside it; cached
     (read-only): windows at one speed share them."""
     orders = np.array(POLYGON_ORDERS, dtype=float)
-    if known or search == 0:
+    if spread == 0:
         relative = np.ones(1)
     else:
-        steps = max(1, math.ceil(2 * search * float(orders[-1]) * shaft_hz / df))
-        relative = np.linspace(1 - search, 1 + search, steps + 1)
+        steps = max(1, math.ceil(2 * spread * float(orders[-1]) * shaft_hz / df))
+        relative = np.linspace(1 - spread, 1 + spread, steps + 1)
     position = relative[:, None] * orders[None, :] * shaft_hz / df  # bins
     lower = np.clip(np.floor(position).astype(int), 1, size - 2)
     inside = (position < size - 2) & (position > 1)
@@ -369,8 +370,7 @@ def wheel_polygon(
     fs: float,
     n: int,
     shaft_hz: float,
-    search: float,
-    known: bool,
+    spread: float,
     alpha: float,
     alpha_warning: float,
     impacts: bool,
@@ -379,15 +379,18 @@ def wheel_polygon(
     (``amplitude_scale`` turns it into the window's unit; ``impacts``: the window
     holds a flat's impact train, ``flat_effect``, whose lines at every order are no
     polygon: its significance is then capped at warning), at the shaft rate ``shaft_hz``
-    (``known``: shown by the window, else scanned over +-``search``); and the score
+    scanned over +-``spread`` (relative: the rate's own uncertainty, the search range for
+    the nominal rate, the slip tolerance for a race comb's: order n of a rate off by e lies
+    n e f away, several bins, and the line is read at its peak within that band, its
+    significance corrected for the rates tried); and the score
     (-log10 of the corrected p-value, 0 if none) of an impact train in the raw spectrum,
     lines at several orders not all multiples of one: a flat's evidence."""
     df = fs / n
     orders = np.array(POLYGON_ORDERS, dtype=float)
-    top = float(orders[-1]) * shaft_hz * (1 + search)
+    top = float(orders[-1]) * shaft_hz * (1 + spread)
     size = min(magnitude.size, math.ceil(top / df) + 2 * FLOOR_BLOCK)
     power = magnitude[:size] ** 2
-    relative, position, lower, inside = _polygon_lines(df, size, shaft_hz, search, known)
+    relative, position, lower, inside = _polygon_lines(df, size, shaft_hz, spread)
     line = power[lower] + power[lower + 1]
     floors = floor_curve(power[None, :])[0, lower]
     ratio = np.divide(

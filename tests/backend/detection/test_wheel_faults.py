@@ -121,6 +121,27 @@ def test_a_race_fault_beside_a_flat_on_its_own_wheel_keeps_its_alarm(fault: str)
     assert all(d.status == "alarm" and d.fault == fault for d in found)
 
 
+def test_a_polygon_beside_a_race_fault_is_read_at_its_peak() -> None:
+    """An order-12 line of 15 m/s^2 (the noise 1 m/s^2 RMS) beside an outer-race defect,
+    0.5 s windows, the rate given 3 % off: the shaft rate then comes from the race comb,
+    known to the slip tolerance only, so the line may lie several bins from order 12 of it;
+    read at its peak within that band it is an alarm at its amplitude in 10 of 10 windows
+    (read at the comb's rate, 2 of them read 2.6 m/s^2, ``ok``)."""
+    found = [
+        diagnose(
+            railway_window("outer", seed=500 + s, polygon=(12, 15.0), duration_s=0.5),
+            FS,
+            SHAFT_HZ * 1.03,
+            ORDERS,
+        )
+        for s in range(10)
+    ]
+    assert all(d.fault == "outer" and d.shaft_source == "outer" for d in found)
+    polygon = [d.wheel["wheel_polygon"] for d in found]
+    assert all(p.status == "alarm" and p.order == 12 for p in polygon)
+    assert all(p.amplitude == pytest.approx(15.0, rel=0.05) for p in polygon)
+
+
 def test_angle_energy_of_an_impact_train_and_of_noise() -> None:
     """Impacts once per revolution (rate given 3 % off): the rate is found, the energy sits
     at one wheel angle; a sinusoid at order 20 and white noise spread theirs evenly."""
