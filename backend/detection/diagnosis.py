@@ -58,6 +58,7 @@ from backend.detection.features import rescaled, time_features
 from backend.detection.gating import gate_impacts
 from backend.detection.indicators import (
     CombScan,
+    Evaluation,
     Indicator,
     LineFamily,
     build_indicators,
@@ -380,20 +381,9 @@ def diagnose(
     corrections = n_tests * evidence.layout.relative.size
     competitors = {"bpfo": "bpfi", "bpfi": "bpfo"}
     rival_log_p = math.log(config.warning_probability / corrections)
-    evaluation = evaluate(evidence, competitors, rival_log_p)
-    # a race that reaches a call in a band is tested against integer wheel orders there
-    calls = evaluation.decision[:, : len(DECISION_FAULTS)] + math.log(n_tests) < math.log(
-        config.warning_probability
+    evaluation, chosen = _wheel_order_tested(
+        evidence, competitors, rival_log_p, math.log(config.warning_probability / n_tests), config
     )
-    if calls.any():
-        explained = wheel_order_lines(
-            evidence,
-            dict(zip(DECISION_FAULTS, calls.T, strict=True)),
-            config.shaft_search,
-            math.log(config.warning_probability),
-        )
-        evaluation = evaluate(evidence, competitors, rival_log_p, explained)
-    chosen = int(np.argmin(evaluation.decision[:, : len(DECISION_FAULTS)].min(axis=1)))
     indicators = build_indicators(
         evidence,
         evaluation,
@@ -472,6 +462,36 @@ def diagnose(
         wheel=wheel,
         wheel_fault=wheel_fault,
     )
+
+
+def _wheel_order_tested(
+    evidence: CombScan,
+    competitors: dict[str, str],
+    rival_log_p: float,
+    call_log_p: float,
+    config: DetectionConfig,
+) -> tuple[Evaluation, int]:
+    """The evaluation of ``evidence`` and the band chosen (smallest ``decision``), each
+    race that makes a call (``decision`` below ``call_log_p``) in the chosen band tested
+    against integer wheel orders there (``wheel.wheel_order_lines``): band by band, the
+    best first, until the chosen band is one already tested or makes no call. Testing
+    only weakens a race, so the bands left untested could not have been chosen."""
+    evaluation = evaluate(evidence, competitors, rival_log_p)
+    explained = np.zeros(evidence.log_p.shape, dtype=bool)
+    done = np.zeros(evaluation.decision.shape[0], dtype=bool)
+    while True:
+        decision = evaluation.decision[:, : len(DECISION_FAULTS)]
+        chosen = int(np.argmin(decision.min(axis=1)))
+        calls = decision[chosen] < call_log_p
+        if done[chosen] or not calls.any():
+            return evaluation, chosen
+        done[chosen] = True
+        bands = np.arange(done.size) == chosen
+        tested = {name: bands & call for name, call in zip(DECISION_FAULTS, calls, strict=True)}
+        explained |= wheel_order_lines(
+            evidence, tested, config.shaft_search, math.log(config.warning_probability)
+        )
+        evaluation = evaluate(evidence, competitors, rival_log_p, explained)
 
 
 def _wheel_fault(wheel: dict[str, WheelIndicator]) -> WheelFault:

@@ -456,8 +456,11 @@ def _integer_combs(
     strongest left out (as the shaft comb), corrected for the divisors tried. An order
     within ``own_bins`` of one of ``own_orders`` (the race's own lines) is left out."""
     orders = np.arange(1, int(lengths.max() / rate_bins.min()) + 2.0)
+    # order m lies within own_bins[j] of own order j at rates r <= own_bins[j] / |m - o_j|
     gap = np.abs(orders[:, None] - own_orders[None, :])
-    clear = (gap[None] * rate_bins[:, None, None] > own_bins).all(axis=2)  # (G, M)
+    with np.errstate(divide="ignore"):
+        slowest = (own_bins / gap).max(axis=1)
+    clear = rate_bins[:, None] > slowest[None, :]  # (G, M)
     positions = rate_bins[:, None] * orders[None, :]
     start = np.minimum(np.maximum(np.ceil(positions - 1.0).astype(int), 1), floors.shape[1] - 3)
     valid = clear[None] & (start + 2 < lengths[:, None, None])  # (B, G, M)
