@@ -55,6 +55,7 @@ Scratch = namedtuple(
         "rollers",
         "creep",
         "mesh",
+        "held",
     ],
 )
 
@@ -77,6 +78,7 @@ def make_scratch(model) -> Scratch:
         rollers=np.zeros((2, 21)),
         creep=np.zeros(2),
         mesh=np.zeros((2, 3)),
+        held=np.zeros(model.inv_mass.shape[0]),
     )
 
 
@@ -501,6 +503,9 @@ def accelerations(
 ):
     """out = M⁻¹·F(x, v) at reference position x_ref (m), speed (m/s), acceleration (m/s²).
 
+    Also keeps in ``sc.held`` the forces on the fast DOF (``Model.fast_dof``: axleboxes,
+    housing modes) other than the bearings': gravity, d'Alembert and suspensions.
+
     With ``with_track`` False the track's forces (its own: modal, pads, mortar; and the
     wheels' on the rails) are left out: the track DOF's entries are then not its
     accelerations (the multirate integrator does not read them between the track's
@@ -515,6 +520,10 @@ def accelerations(
     add_suspension_forces(
         m.dof, m.el_bodies, m.el_points, m.el_k, m.el_c, m.el_pre, m.el_kr, x, v, f, sc.points
     )
+    # what acts on the bearings' fast DOF besides the bearings (``bearing_accelerations``)
+    held = sc.held
+    for i in m.fast_dof:
+        held[i] = f[i]
     _axlebox_forces(m, x, v, f, sc)
     _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref)
     if with_track:
@@ -522,4 +531,20 @@ def accelerations(
     _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces, with_track)
     inv_mass = m.inv_mass
     for i in range(n):
+        out[i] = f[i] * inv_mass[i]
+
+
+@numba.njit(cache=True, fastmath=True)
+def bearing_accelerations(m, x, v, sc, out):
+    """out[fast DOF] = M⁻¹·F for the axleboxes and their housing modes (``Model.fast_dof``)
+    between the vehicle's steps: the bearings' forces at (x, v) plus ``sc.held``, the
+    other forces on them at the last ``accelerations`` (primary suspension, gravity: soft
+    or constant). Other entries of ``out`` are left as they are."""
+    f = sc.forces
+    held = sc.held
+    for i in m.fast_dof:
+        f[i] = held[i]
+    _axlebox_forces(m, x, v, f, sc)
+    inv_mass = m.inv_mass
+    for i in m.fast_dof:
         out[i] = f[i] * inv_mass[i]

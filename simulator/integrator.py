@@ -10,13 +10,25 @@ the anti-alias FIR (see ``sensor``) makes every ``decimation``-th step's output 
 the last n_taps raw samples, in one pass over the block (the FIR's ring of 2·n_taps × 40
 values read every ``decimation`` steps evicted the step's own data from the L1 cache).
 
-Multirate: the track (rails, slabs: linear, its fastest mode about 2 kHz, ω·Δt ≈ 0.12 at
-Δt = 9.8 µs) takes the same Zhai step with T = K·Δt (K = ``track_ratio``), its
-acceleration A_N from the track forces and the wheel–rail forces at the macro time t_N.
-Between macro times the wheels see the track at Zhai's own interpolant,
+Multirate, three groups of DOF with one step each (Zhai's method keeps a fixed step per
+group, so no restart is needed; a group that changed its step would restart with ψ = φ = 0,
+as on the first step):
+- fast, Δt: what the bearings push (``Model.fast_dof``: axlebox x, y, z and the housing
+  modes; the stiffest retained modes, 4.0 and 6.65 kHz, ω·Δt ≈ 0.41 at Δt = 9.8 µs), with
+  the bearings' forces every step and the other forces on them (primary suspension,
+  gravity) held from the vehicle's last step (``forces.bearing_accelerations``);
+- vehicle, T_v = K_v·Δt (K_v = ``vehicle_ratio``): the other vehicle DOF (bodies,
+  wheelsets, drives), every force evaluated at t_N;
+- track, T_t = K_t·Δt (K_t = ``track_ratio``, a multiple of K_v): rails and slabs (linear,
+  fastest mode 2.09 kHz), its acceleration from the track forces and the wheel–rail forces
+  at the macro time.
+A slow group's acceleration A_N comes from its forces at its macro time t_N; between macro
+times the DOF the faster groups read (the wheelsets, for the bearings; the rails, for the
+contact at the vehicle's steps) follow Zhai's own interpolant
 X(t_N + τ) = X_N + V_N·τ + (½ + ψ)·A_N·τ² − ψ·A_{N−1}·τ²,
-V(t_N + τ) = V_N + (1 + φ)·A_N·τ − φ·A_{N−1}·τ, which is the macro step at τ = T; the
-vehicle takes every step. K = 1 is the single-rate scheme.
+V(t_N + τ) = V_N + (1 + φ)·A_N·τ − φ·A_{N−1}·τ, which is the macro step at τ = T. The
+wheel–rail forces recorded between the vehicle's steps are those of its last step.
+K_v = K_t = 1 is the single-rate scheme.
 """
 
 from __future__ import annotations
@@ -26,12 +38,13 @@ import math
 import numba
 import numpy as np
 
-from simulator.forces import N_WHEELS, accelerations
+from simulator.forces import N_WHEELS, accelerations, bearing_accelerations
 
-# counters: step index, steps since last output, started flag, the track's started flag
-STEP, PHASE, STARTED, TRACK_STARTED = range(4)
-N_COUNTERS = 4
-TRACK_RATIO = 2  # the track's step is this many vehicle steps
+# counters: step index, steps since last output, started flags: fast DOF, vehicle, track
+STEP, PHASE, STARTED, VEHICLE_STARTED, TRACK_STARTED = range(5)
+N_COUNTERS = 5
+VEHICLE_RATIO = 2  # the vehicle's step (but the bearings' fast DOF) is this many steps Δt
+TRACK_RATIO = 2  # the track's step is this many steps Δt (a multiple of VEHICLE_RATIO)
 BLOCK_SAMPLES = 128  # output samples per block of recorded raw steps (history buffer)
 
 
@@ -104,6 +117,31 @@ def decimate_block(taps, history, n_samples, decimation, out_channels, first):
 
 
 @numba.njit(cache=True, fastmath=True)
+def _interpolate(idx, x, v, macro_x, macro_v, macro_a, macro_a_prev, tau, started):
+    """x, v at idx: Zhai's step of length tau from the group's last macro time."""
+    psi = 0.5 if started else 0.0
+    c_a = (0.5 + psi) * tau * tau
+    c_p = psi * tau * tau
+    c_va = (1.0 + psi) * tau
+    c_vp = psi * tau
+    for i in idx:
+        ai = macro_a[i]
+        api = macro_a_prev[i]
+        x[i] = macro_x[i] + macro_v[i] * tau + c_a * ai - c_p * api
+        v[i] = macro_v[i] + c_va * ai - c_vp * api
+
+
+@numba.njit(cache=True)
+def _keep_macro(idx, x, v, a, macro_x, macro_v, macro_a, macro_a_prev):
+    """The group's state (indices idx) and accelerations at its macro time."""
+    for i in idx:
+        macro_x[i] = x[i]
+        macro_v[i] = v[i]
+        macro_a_prev[i] = macro_a[i]
+        macro_a[i] = a[i]
+
+
+@numba.njit(cache=True, fastmath=True)
 def integrate_window(
     m,
     sc,
@@ -127,25 +165,27 @@ def integrate_window(
     out_channels,
     out_speed,
     spin_sum,
+    vehicle_ratio,
     track_ratio,
-    track_x,
-    track_v,
-    track_a,
-    track_a_prev,
+    macro_x,
+    macro_v,
+    macro_a,
+    macro_a_prev,
 ):
     """Advance n_out·decimation steps; fill out_channels (40, n_out) and out_speed (n_out).
 
     history (``history_rows``, 40): rows 0 … n_taps − 2 the raw channels of the last steps
-    before the window (oldest first), the rest a block's steps. track_x, track_v: the
-    track's state at the last macro time; track_a, track_a_prev its accelerations there and
-    at the one before (module docstring)."""
+    before the window (oldest first), the rest a block's steps. x, v, a, a_prev: the state
+    now (a, a_prev read for the fast DOF only); macro_x, macro_v, macro_a, macro_a_prev
+    (n,): the slow groups' state at their last macro time and their accelerations there
+    and at the one before (module docstring)."""
     n = x.shape[0]
     t0 = m.rail_start
-    n_track = n - t0
     n_past = taps.shape[0] - 1
     dt2 = dt * dt
     produced = 0
     ws_spin = m.dof[m.ws_body, 4]
+    fast = m.fast_dof
     while produced < n_out:
         n_block = min(BLOCK_SAMPLES, n_out - produced)
         for s in range(n_block * decimation):
@@ -154,7 +194,7 @@ def integrate_window(
             c_p = psi * dt2
             c_va = (1.0 + psi) * dt
             c_vp = psi * dt
-            for i in range(t0):
+            for i in fast:
                 ai = a[i]
                 api = a_prev[i]
                 x[i] += v[i] * dt + c_a * ai - c_p * api
@@ -162,32 +202,64 @@ def integrate_window(
                 a_prev[i] = ai
             counters[STARTED] = 1
             counters[STEP] += 1
-            # the track: at Zhai's interpolant τ into its macro step, τ = T at its end
-            into = counters[STEP] % track_ratio
-            tau = (track_ratio if into == 0 else into) * dt
-            psi_t = 0.5 if counters[TRACK_STARTED] else 0.0
-            t_a = (0.5 + psi_t) * tau * tau
-            t_p = psi_t * tau * tau
-            t_va = (1.0 + psi_t) * tau
-            t_vp = psi_t * tau
-            for i in range(n_track):
-                ai = track_a[i]
-                api = track_a_prev[i]
-                x[t0 + i] = track_x[i] + track_v[i] * tau + t_a * ai - t_p * api
-                v[t0 + i] = track_v[i] + t_va * ai - t_vp * api
-            macro = into == 0
-            t = counters[STEP] * dt
-            x_ref, speed, acc_ref = reference_motion(profile_t, profile_v, profile_x, t)
-            accelerations(
-                m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel_forces, a, macro
+            step = counters[STEP]
+            into = step % vehicle_ratio
+            vehicle_step = into == 0
+            tau = (vehicle_ratio if vehicle_step else into) * dt
+            # the vehicle's DOF at its interpolant: all at its steps, else the wheelsets
+            _interpolate(
+                m.slow_dof if vehicle_step else m.bearing_slow_dof,
+                x,
+                v,
+                macro_x,
+                macro_v,
+                macro_a,
+                macro_a_prev,
+                tau,
+                counters[VEHICLE_STARTED],
             )
-            if macro:
-                counters[TRACK_STARTED] = 1
-                for i in range(n_track):
-                    track_x[i] = x[t0 + i]
-                    track_v[i] = v[t0 + i]
-                    track_a_prev[i] = track_a[i]
-                    track_a[i] = a[t0 + i]
+            t = step * dt
+            x_ref, speed, acc_ref = reference_motion(profile_t, profile_v, profile_x, t)
+            if vehicle_step:
+                into_t = step % track_ratio
+                track_step = into_t == 0
+                tau_t = (track_ratio if track_step else into_t) * dt
+                psi_t = 0.5 if counters[TRACK_STARTED] else 0.0
+                t_a = (0.5 + psi_t) * tau_t * tau_t
+                t_p = psi_t * tau_t * tau_t
+                t_va = (1.0 + psi_t) * tau_t
+                t_vp = psi_t * tau_t
+                for i in range(t0, n):
+                    ai = macro_a[i]
+                    api = macro_a_prev[i]
+                    x[i] = macro_x[i] + macro_v[i] * tau_t + t_a * ai - t_p * api
+                    v[i] = macro_v[i] + t_va * ai - t_vp * api
+                accelerations(
+                    m,
+                    x,
+                    v,
+                    x_ref,
+                    speed,
+                    acc_ref,
+                    irr,
+                    irr_x0,
+                    irr_dx,
+                    sc,
+                    wheel_forces,
+                    a,
+                    track_step,
+                )
+                counters[VEHICLE_STARTED] = 1
+                _keep_macro(m.slow_dof, x, v, a, macro_x, macro_v, macro_a, macro_a_prev)
+                if track_step:
+                    counters[TRACK_STARTED] = 1
+                    for i in range(t0, n):
+                        macro_x[i] = x[i]
+                        macro_v[i] = v[i]
+                        macro_a_prev[i] = macro_a[i]
+                        macro_a[i] = a[i]
+            else:
+                bearing_accelerations(m, x, v, sc, a)
             record_raw(m, a, acc_ref, wheel_forces, history[n_past + s])
             for w in range(4):
                 spin_sum[w] += v[ws_spin[w]]

@@ -66,6 +66,9 @@ Model = namedtuple(
         "ab_body",  # (8,) body index of the axleboxes
         "housing_dof",  # (8, n_h) state index of each axlebox's housing modal coordinates
         "housing_modes",  # (n_h, 4): k, c, bore and sensor participation (housing_modes.py)
+        "fast_dof",  # state index of what the bearings push: axlebox x, y, z, housing modes
+        "slow_dof",  # the other vehicle DOF (integrator: the vehicle's longer step)
+        "bearing_slow_dof",  # the slow DOF the bearings read: the wheelsets' 6
         "bearing_params",  # (8, n_params): packed tapered-roller parameters of each axlebox
         "defects",  # (8, n_max, n_cols)
         "n_defects",  # (8,) int64
@@ -252,6 +255,12 @@ def assemble(
     housing_dof = np.array([index.dof_table[i, Z] for i in housing_body], dtype=np.int64).reshape(
         8, n_h
     )
+    fast_dof = np.sort(
+        np.concatenate([index.dof_table[ab_body][:, [X, Y, Z]].ravel(), housing_dof.ravel()])
+    )
+    slow_dof = np.setdiff1d(np.arange(index.n_vehicle), fast_dof)
+    ws_dof = index.dof_table[ws_body].ravel()
+    bearing_slow_dof = np.sort(ws_dof[ws_dof >= 0])
     if wheel_radii is None:
         wheel_radii = np.full(8, vehicle.wheelset.wheel_radius_m)
     if wheel_oor is None:
@@ -290,6 +299,9 @@ def assemble(
         ab_body=ab_body,
         housing_dof=housing_dof,
         housing_modes=pack_modes(vehicle.axlebox.housing_modes).reshape(n_h, 4),
+        fast_dof=fast_dof.astype(np.int64),
+        slow_dof=slow_dof.astype(np.int64),
+        bearing_slow_dof=bearing_slow_dof.astype(np.int64),
         bearing_params=np.ascontiguousarray(bearing_params, dtype=np.float64),
         defects=defect_table,
         n_defects=np.array([t.shape[0] for t in defects], dtype=np.int64),

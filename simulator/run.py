@@ -27,6 +27,7 @@ from simulator.forces import N_CHANNELS, N_WHEELS, accelerations, make_scratch
 from simulator.integrator import (
     N_COUNTERS,
     TRACK_RATIO,
+    VEHICLE_RATIO,
     history_rows,
     integrate_window,
     record_raw,
@@ -160,14 +161,24 @@ def _start_the_drive(m, x: np.ndarray, v: np.ndarray, speed_m_s: float, acc_m_s2
 class Simulation:
     """The vehicle–track model of ``scenario``, at static equilibrium at t = 0.
 
-    ``track_ratio``: the track's time step in vehicle steps (``integrator``; 1: single-rate).
+    ``vehicle_ratio``, ``track_ratio``: the vehicle's (but the bearings' fast DOF) and the
+    track's time steps in steps Δt (``integrator``; 1 and 1: single-rate).
     """
 
-    def __init__(self, scenario: Scenario, track_ratio: int = TRACK_RATIO) -> None:
-        if track_ratio < 1:
-            raise ValueError(f"track_ratio must be >= 1, got {track_ratio}")
+    def __init__(
+        self,
+        scenario: Scenario,
+        track_ratio: int = TRACK_RATIO,
+        vehicle_ratio: int = VEHICLE_RATIO,
+    ) -> None:
+        if vehicle_ratio < 1 or track_ratio < 1 or track_ratio % vehicle_ratio:
+            raise ValueError(
+                f"need vehicle_ratio >= 1 and track_ratio a multiple of it, got "
+                f"{vehicle_ratio} and {track_ratio}"
+            )
         self.scenario = scenario
         self.track_ratio = track_ratio
+        self.vehicle_ratio = vehicle_ratio
         defects = [pack_defects(scenario.defects.get(name, ())) for name in AXLEBOX_NAMES]
         nominal = scenario.vehicle.wheelset.wheel_radius_m
         radii = true_radii_m(scenario.wheels, AXLEBOX_NAMES, nominal)
@@ -222,11 +233,11 @@ class Simulation:
         self.a = np.zeros_like(self.x)
         self.a_prev = np.zeros_like(self.x)
         self._evaluate_initial_acceleration()
-        t0 = m.rail_start
-        self._track_x = self.x[t0:].copy()
-        self._track_v = self.v[t0:].copy()
-        self._track_a = self.a[t0:].copy()
-        self._track_a_prev = np.zeros_like(self._track_a)
+        # the slow groups' state at their last macro time (integrator)
+        self._macro_x = self.x.copy()
+        self._macro_v = self.v.copy()
+        self._macro_a = self.a.copy()
+        self._macro_a_prev = np.zeros_like(self.a)
 
     def _profile_acceleration(self, t_s: float) -> float:
         return self._reference(t_s)[2]
@@ -339,11 +350,12 @@ class Simulation:
             channels,
             speed,
             self._spin_sum,
+            self.vehicle_ratio,
             self.track_ratio,
-            self._track_x,
-            self._track_v,
-            self._track_a,
-            self._track_a_prev,
+            self._macro_x,
+            self._macro_v,
+            self._macro_a,
+            self._macro_a_prev,
         )
         if not finite:
             raise RuntimeError(f"the simulation diverged before t = {self.time_s:.4f} s")
