@@ -12,8 +12,8 @@ machine the wall clock also measures the other jobs):
   times each, each in a fresh process with its own warm numba cache;
 - where a step's time goes, per part, for both: each part of the force evaluation called
   on 8 states recorded along a real run (so the bearings' load zones, the contact
-  positions and the drives are those of a run), the integrator update and anti-alias FIR
-  as the step's rest;
+  positions and the drives are those of a run), per step Δt (a part evaluated every K
+  steps counts 1/K of a call), the integrator update and anti-alias FIR as the step's rest;
 - cars per core: a car simulated continuously takes 1/factor of a core; with the demo
   fleet's sensor (a window of ``window_s`` every ``period_s``) it takes that times the
   duty cycle;
@@ -123,7 +123,38 @@ def measure(scenario: str, seconds: float) -> dict[str, object]:
                 i % ratio == 0,
             )
 
+    # since session 7 the bearings' DOF take every step, the rest of the vehicle every
+    # ``vehicle_ratio`` steps (forces.bearing_accelerations between)
+    vehicle_ratio = getattr(sim, "vehicle_ratio", 1)
+    if vehicle_ratio > 1:
+
+        @numba.njit
+        def whole_subcycled(m, X, V, R, irr, x0, dx, sc, wheel, out, n, ratio, v_ratio):
+            k = X.shape[0]
+            for i in range(n):
+                j = i % k
+                if i % v_ratio == 0:
+                    F.accelerations(
+                        m,
+                        X[j],
+                        V[j],
+                        R[j, 0],
+                        R[j, 1],
+                        R[j, 2],
+                        irr,
+                        x0,
+                        dx,
+                        sc,
+                        wheel,
+                        out,
+                        i % ratio == 0,
+                    )
+                else:
+                    F.bearing_accelerations(m, X[j], V[j], sc, out)
+
     def whole(*args):  # type: ignore[no-untyped-def]
+        if vehicle_ratio > 1:
+            return whole_subcycled(*args, sim.track_ratio, vehicle_ratio)
         if multirate:
             return whole_multirate(*args, sim.track_ratio)
         return whole_single_rate(*args)
@@ -151,8 +182,8 @@ def measure(scenario: str, seconds: float) -> dict[str, object]:
             )
 
     def contact(*args):  # type: ignore[no-untyped-def]
-        if contact_skips_rails:
-            return contact_multirate(*args, sim.track_ratio)
+        if contact_skips_rails:  # called at the vehicle's steps, the rails' loads at the track's
+            return contact_multirate(*args, sim.track_ratio // vehicle_ratio)
         return contact_single_rate(*args)
 
     @numba.njit
@@ -207,6 +238,12 @@ def measure(scenario: str, seconds: float) -> dict[str, object]:
         profile[name] = best
     if multirate:  # the track's forces are evaluated once every track_ratio steps
         profile["track modes, pads, slabs, mortar"] /= sim.track_ratio
+    for part in (  # the vehicle's forces once every vehicle_ratio steps
+        "wheel-rail contact, 8 wheels",
+        "gears: 4 motors, couplings, meshes",
+        "vehicle: 42 suspension elements",
+    ):
+        profile[part] /= vehicle_ratio
     whole_us = profile.pop("whole force evaluation")
     profile["rest of the force evaluation (gravity, M^-1)"] = whole_us - sum(profile.values())
     profile["integrator update, recording, anti-alias FIR"] = step_us - whole_us

@@ -91,10 +91,10 @@ def stiff_modes(steps: list[int]) -> list[dict[str, object]]:
         for j in np.flatnonzero(energy > 1e-4):
             by_kind[kinds[j]] = by_kind.get(kinds[j], 0.0) + float(energy[j])
         kind = max(by_kind, key=lambda key: by_kind[key])
-        if kind in seen:
+        hz = math.sqrt(abs(eigvals[i])) / (2 * math.pi)
+        if kind in seen or hz < 0.5:  # (rigid-body motions along the track: 0 Hz)
             continue
         seen.add(kind)
-        hz = math.sqrt(abs(eigvals[i])) / (2 * math.pi)
         shares: dict[str, float] = {}
         for j in np.flatnonzero(energy > 1e-3):
             shares[names[j]] = shares.get(names[j], 0.0) + float(energy[j])

@@ -178,7 +178,7 @@ def integrate_window(
     before the window (oldest first), the rest a block's steps. x, v, a, a_prev: the state
     now (a, a_prev read for the fast DOF only); macro_x, macro_v, macro_a, macro_a_prev
     (n,): the slow groups' state at their last macro time and their accelerations there
-    and at the one before (module docstring)."""
+    and at the one before (module docstring); a group at its macro time now takes x, v."""
     n = x.shape[0]
     t0 = m.rail_start
     n_past = taps.shape[0] - 1
@@ -186,6 +186,15 @@ def integrate_window(
     produced = 0
     ws_spin = m.dof[m.ws_body, 4]
     fast = m.fast_dof
+    # at a group's macro time x, v are its state (as they may have been set from outside)
+    if counters[STEP] % vehicle_ratio == 0:
+        for i in m.slow_dof:
+            macro_x[i] = x[i]
+            macro_v[i] = v[i]
+    if counters[STEP] % track_ratio == 0:
+        for i in range(t0, n):
+            macro_x[i] = x[i]
+            macro_v[i] = v[i]
     while produced < n_out:
         n_block = min(BLOCK_SAMPLES, n_out - produced)
         for s in range(n_block * decimation):
