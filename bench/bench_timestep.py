@@ -11,7 +11,7 @@
 2. Convergence: healthy and inner/outer-race defects of 0.4, 0.6, 1 mm on W1-L at 300 km/h,
    FRA 6, simulated at each ``--steps`` (no sensor noise, no background: only what the
    integration computes); against the finest: axlebox RMS (broadband and 2–10 kHz band) of
-   the 8 boxes, the W1-L Welch PSD in the sensor band (0.2–10 kHz, largest difference of
+   the 8 boxes, the W1-L Welch PSD in the sensor band (0.2–8 kHz, largest difference of
    1/3-octave band levels), kurtosis (broadband and band), and for the defects the impacts
    on W1-L (peaks of the band-passed envelope: their times and heights).
 Prints a JSON summary and a table.
@@ -41,7 +41,7 @@ from simulator.parameters import BackgroundParameters, SensorParameters, SpeedPr
 SCENARIO = "healthy-300kmh-fra6"
 SAMPLE_RATE_HZ = 25_600.0
 BAND_HZ = (2_000.0, 10_000.0)
-PSD_BAND_HZ = (200.0, 10_000.0)
+PSD_BAND_HZ = (200.0, 8_000.0)  # inside the FIR passband (10.24 kHz), which differs by step
 WIDTHS_M = (0.4e-3, 0.6e-3, 1.0e-3)
 SETTLE_S = 0.05
 
@@ -181,6 +181,7 @@ def compare(runs: dict[int, dict[str, object]], race: Race | None) -> dict[str, 
             "band_rms_change_percent_max8": float(
                 np.max(np.abs(s["band_rms"] / ref["band_rms"] - 1)) * 100
             ),
+            "band_rms_worst_box": int(np.argmax(np.abs(s["band_rms"] / ref["band_rms"] - 1))),
             "psd_third_octave_max_db": float(np.max(np.abs(s["levels"] - ref["levels"]))),
             "kurtosis_w1l": s["kurtosis"],
             "band_kurtosis_w1l": s["band_kurtosis"],
