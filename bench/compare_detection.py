@@ -5,7 +5,9 @@ The windows (made once, by this tree's test helpers, and given to both detectors
 six 1 s windows of each shared real recording (``../shared/data/bearings``, where present);
 synthetic railway windows of ``tests/backend/detection/railway.py`` (outer, inner and no
 fault at -10 and -14 dB with the true shaft rate 5 % below, at or 5 % above the one given;
-random impacts; wheel flats; polygons; service windows with polygon lines and flat trains);
+random impacts; wheel flats; polygons; service windows with polygon lines and flat trains;
+flats, a race beside a flat or a polygon, the rate given 3 % off, for the wheel-order
+test and the polygon's rate scan);
 order-tracked ramps (+4 %, -5 %) and the window of ``bench_detection.py``. Each is
 diagnosed with the automatic band and with a fixed band (0.1-0.4 fs). Both detectors run in
 subprocesses (REF's ``backend/`` exported to a temporary directory) and return
@@ -76,6 +78,19 @@ def cases() -> list[Case]:
         windows.append((f"service polygon {s}", x, FS, SHAFT_HZ, ORDERS))
         x = service_window(seed=150 + s, flat_fraction=(0.15, 0.4, 0.55, 0.7)[s])
         windows.append((f"service flat {s}", x, FS, SHAFT_HZ, ORDERS))
+    # the wheel-order test and the polygon's rate scan, the rate given 3 % off: flats whose
+    # BPFI comb integer orders explain (seeds of tests/backend/detection/test_wheel_faults.py),
+    # a race beside a flat on its own wheel, an outer race beside an order-12 polygon line
+    for s in (805, 809):
+        for error in (1.03, 0.97):
+            x = railway_window("none", seed=s, flat_level=10.0)
+            windows.append((f"flat, rate x{error:g} {s}", x, FS, SHAFT_HZ * error, ORDERS))
+    for fault, s in (("outer", 907), ("inner", 903)):
+        x = railway_window(fault, seed=s, flat_level=10.0)
+        windows.append((f"{fault} beside a flat {s}", x, FS, SHAFT_HZ * 1.03, ORDERS))
+    for s in (500, 501):
+        x = railway_window("outer", seed=s, polygon=(12, 15.0), duration_s=0.5)
+        windows.append((f"outer beside a polygon {s}", x, FS, SHAFT_HZ * 1.03, ORDERS))
     for s, ramp in enumerate((1.04, 0.95, 1.04)):
         end = SHAFT_HZ * ramp
         x = railway_window(("outer", "inner", "none")[s], -8.0, seed=160 + s, shaft_hz_end=end)

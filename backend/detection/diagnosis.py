@@ -487,9 +487,12 @@ def _wheel_order_tested(
         done[chosen] = True
         bands = np.arange(done.size) == chosen
         tested = {name: bands & call for name, call in zip(DECISION_FAULTS, calls, strict=True)}
-        explained |= wheel_order_lines(
+        found = wheel_order_lines(
             evidence, tested, config.shaft_search, math.log(config.warning_probability)
         )
+        if not (found & ~explained).any():  # nothing new explained: the same evaluation
+            return evaluation, chosen
+        explained |= found
         evaluation = evaluate(evidence, competitors, rival_log_p, explained)
 
 

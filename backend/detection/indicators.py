@@ -608,12 +608,16 @@ class CombScan:
     shaft comb's level for a line on a harmonic of a shaft comb that is present),
     ``line_log_p`` its ln p-value, ``log_p`` the same with a sideband pair's members both set
     to the weaker one; ``bands`` says which lines each band's SES holds; ``shaft`` the shaft
-    comb of each band.
+    comb of each band; ``floor`` (B, bins) the SES floor of every bin (``floor_curve``) and
+    ``cumulative`` (B, bins + 1) the cumulative SES power (``cumulative_power``), for tests
+    that read other lines of the same spectra (``wheel.wheel_order_combs``).
     """
 
     layout: CombLayout
     bands: BandLines
     power: np.ndarray
+    floor: np.ndarray
+    cumulative: np.ndarray
     ratio: np.ndarray
     log_p: np.ndarray
     line_log_p: np.ndarray
@@ -805,7 +809,8 @@ def scan(
     n_bins = power.shape[1]
     layout = comb_layout(families, shaft_hz, step, slip, search, n_bins)
     bands = band_lines(layout, tuple(ses.lengths.tolist()))
-    floors = np.take(floor_curve(power), layout.start, axis=1)
+    floor = floor_curve(power)
+    floors = np.take(floor, layout.start, axis=1)
     np.maximum(floors, 1e-300, out=floors)
     cumulative = cumulative_power(power)
     line = window_sum(cumulative, layout.start, layout.width)
@@ -831,6 +836,8 @@ def scan(
         layout=layout,
         bands=bands,
         power=power,
+        floor=floor,
+        cumulative=cumulative,
         ratio=ratio,
         log_p=np.maximum(log_p, log_p.take(layout.table.partner, axis=2)),
         line_log_p=log_p,

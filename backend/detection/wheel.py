@@ -81,9 +81,9 @@ from backend.detection.indicators import (
     MAX_WIDTH,
     SHARED_BINS,
     WIDTH_GROWTH,
+    CombLayout,
     CombScan,
     comb_log_p,
-    cumulative_power,
     floor_curve,
     line_log_p,
 )
@@ -440,21 +440,31 @@ def _proper_divisors(k: int) -> tuple[int, ...]:
     return tuple(d for d in range(1, k) if k % d == 0)
 
 
-def _integer_combs(
-    cumulative: np.ndarray,
-    floors: np.ndarray,
+@dataclass(frozen=True, eq=False)
+class IntegerCombs:
+    """Where the combs of integer orders of ``_integer_combs`` fall in the SES (read-only):
+    ``start`` (G, M) the first of the 2 bins order m = 1 .. M of each rate is read over,
+    ``valid`` (B, G, M) whether it is read (clear of the race's own lines, inside the band's
+    SES), ``divisors`` the proper divisors d of k whose combs of orders m d are tried and
+    ``n_lines`` (D, B, G) each such comb's lines less the strongest."""
+
+    start: np.ndarray
+    valid: np.ndarray
+    divisors: tuple[int, ...]
+    n_lines: np.ndarray
+
+
+def _integer_layout(
+    n_bins: int,
     lengths: np.ndarray,
     rate_bins: np.ndarray,
     own_orders: np.ndarray,
     own_bins: np.ndarray,
     k: int,
-) -> np.ndarray:
-    """ln p-value (B, G) of the best comb of integer orders m d of each rate of
-    ``rate_bins`` (G, SES bins) in each band's SES (``cumulative`` sums and ``floors`` as
-    in ``indicators.scan``, ``lengths`` valid bins), d a proper divisor of ``k``: each
-    order read over its 2 nearest bins against its floor, Fisher over the orders with the
-    strongest left out (as the shaft comb), corrected for the divisors tried. An order
-    within ``own_bins`` of one of ``own_orders`` (the race's own lines) is left out."""
+) -> IntegerCombs:
+    """The ``IntegerCombs`` of rates ``rate_bins`` (G, SES bins) in SES of ``n_bins`` bins
+    with ``lengths`` (B) valid bins: an order within ``own_bins`` of one of ``own_orders``
+    (the race's own lines) is left out."""
     orders = np.arange(1, int(lengths.max() / rate_bins.min()) + 2.0)
     # order m lies within own_bins[j] of own order j at rates r <= own_bins[j] / |m - o_j|
     gap = np.abs(orders[:, None] - own_orders[None, :])
@@ -462,20 +472,88 @@ def _integer_combs(
         slowest = (own_bins / gap).max(axis=1)
     clear = rate_bins[:, None] > slowest[None, :]  # (G, M)
     positions = rate_bins[:, None] * orders[None, :]
-    start = np.minimum(np.maximum(np.ceil(positions - 1.0).astype(int), 1), floors.shape[1] - 3)
+    start = np.minimum(np.maximum(np.ceil(positions - 1.0).astype(int), 1), n_bins - 3)
     valid = clear[None] & (start + 2 < lengths[:, None, None])  # (B, G, M)
-    line = cumulative[:, start + 2] - cumulative[:, start]
-    floor = floors[:, start]
-    ratio = np.divide(line, floor, out=np.zeros_like(line), where=valid & (floor > 0))
-    terms = np.where(valid, -2.0 * line_log_p(ratio, 2, FLOOR_BLOCK), 0.0)
     divisors = _proper_divisors(k)
+    n_lines = np.array([valid[:, :, d - 1 :: d].sum(axis=2) - 1 for d in divisors])
+    for a in (start, valid, n_lines):
+        a.flags.writeable = False
+    return IntegerCombs(start, valid, divisors, n_lines)
+
+
+def _line_terms(cumulative: np.ndarray, floor: np.ndarray) -> np.ndarray:
+    """-2 ln p (B, bins - 1) of a line read over SES bins s and s + 1 against the floor at
+    s, for every s (``cumulative`` and ``floor`` as in ``CombScan``): the Fisher terms of
+    every line ``_integer_combs`` may read, each bin's once."""
+    line = cumulative[:, 2:] - cumulative[:, :-2]
+    floors = floor[:, : line.shape[1]]
+    ratio = np.divide(line, floors, out=np.zeros_like(line), where=floors > 0)
+    return -2.0 * line_log_p(ratio, 2, FLOOR_BLOCK)
+
+
+def _integer_combs(terms_by_bin: np.ndarray, combs: IntegerCombs) -> np.ndarray:
+    """ln p-value (B, G) of the best comb of integer orders m d of each rate of ``combs``
+    (``IntegerCombs``) in each band's SES, d a proper divisor of k: each order read over its
+    2 nearest bins against its floor (``terms_by_bin``, ``_line_terms``), Fisher over the
+    orders with the strongest left out (as the shaft comb), corrected for the divisors
+    tried."""
+    terms = np.where(combs.valid, terms_by_bin[:, combs.start], 0.0)
     best = np.zeros(terms.shape[:2])
-    for d in divisors:  # orders d, 2d, ...: columns d - 1, 2d - 1, ...
-        sub = terms[:, :, d - 1 :: d]
+    for d, n_lines in zip(combs.divisors, combs.n_lines, strict=True):
+        sub = terms[:, :, d - 1 :: d]  # orders d, 2d, ...: columns d - 1, 2d - 1, ...
         rest = sub.sum(axis=2) - sub.max(axis=2, initial=0.0)
-        n_lines = valid[:, :, d - 1 :: d].sum(axis=2) - 1
         np.minimum(best, comb_log_p(rest, n_lines), out=best)
-    return best + math.log(len(divisors))
+    return best + math.log(len(combs.divisors))
+
+
+@dataclass(frozen=True, eq=False)
+class WheelOrderLayout:
+    """What ``wheel_order_combs`` needs that does not depend on the spectra (read-only):
+    ``in_range`` (C) the combs whose rate f_k lies in the shaft search range, the integer
+    combs of the rates near f_k (``wheel``) and near the race's shaft rate (``race``) on
+    one grid, the width ``window`` (grid steps) of the rates within half a comb step plus
+    one bin at order k, and ``at`` (C) the grid point of each comb's f_k."""
+
+    in_range: np.ndarray
+    wheel: IntegerCombs
+    race: IntegerCombs
+    window: int
+    at: np.ndarray
+
+
+@functools.lru_cache(maxsize=32)
+def _wheel_order_layout(
+    layout: CombLayout, family: int, lengths: tuple[int, ...], n_bins: int, search: float
+) -> WheelOrderLayout | None:
+    """The ``WheelOrderLayout`` of race ``family`` of ``layout`` in SES of ``n_bins`` bins
+    with ``lengths`` valid bins, None when no comb can be explained (the race's order is
+    whole, or no f_k lies within the search range); cached: windows at one speed share it."""
+    shaft_bins = layout.shaft_hz / layout.step_hz
+    n = layout.families[family].fault_hz / layout.shaft_hz
+    k = round(n)
+    relative = layout.relative
+    alias = n / k if k >= 2 else 1.0
+    in_range = np.abs(alias * relative - 1.0) <= search
+    if alias == 1.0 or not in_range.any():
+        return None
+    ends = np.array(lengths)
+    top = float(ends.max())
+    step = 1.0 / top  # relative rate step: the highest order moves by about one bin
+    grid = np.arange(1 - search, 1 + search + step, step)
+    harmonics = np.arange(0.0, top / (shaft_bins * (1 - search) * n) + 2)[:, None]
+    own = harmonics * n + np.arange(-WHEEL_ORDER_SIDEBANDS, WHEEL_ORDER_SIDEBANDS + 1.0)
+    width = np.minimum(2 + WIDTH_GROWTH * np.maximum(harmonics - 1, 0), MAX_WIDTH)
+    reach = SHARED_BINS + 1 + width / 2 + harmonics * n * shaft_bins * layout.slip / 2
+    keep = own > 0
+    own, reach = own[keep], np.broadcast_to(reach, keep.shape)[keep]
+    wheel = _integer_layout(n_bins, ends, grid * shaft_bins, own / alias, reach, k)
+    race = _integer_layout(n_bins, ends, grid * shaft_bins / alias, own, reach, k)
+    comb_step = float(relative[1] - relative[0]) if relative.size > 1 else 0.0
+    window = 2 * math.ceil((comb_step / 2 + 1.0 / (k * shaft_bins)) / step) + 1
+    at = np.clip(np.rint((alias * relative - grid[0]) / step).astype(int), 0, grid.size - 1)
+    in_range.flags.writeable = False
+    at.flags.writeable = False
+    return WheelOrderLayout(in_range, wheel, race, window, at)
 
 
 def wheel_order_combs(
@@ -494,39 +572,24 @@ def wheel_order_combs(
     step plus one bin at order k of f_k is present (ln p, corrected for the rates tried,
     below ``present_log_p``) and stronger than the same comb at a rate as near the race's
     own shaft rate f': a wheel-order source (a flat's impacts) makes the other orders of
-    f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'."""
+    f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'. The
+    race's combs are read only where the wheel's is present (the rest cannot be explained);
+    ``_wheel_order_layout`` holds what does not depend on the spectra."""
     layout = evidence.layout
-    shaft_bins = layout.shaft_hz / layout.step_hz
-    n = layout.families[family].fault_hz / layout.shaft_hz
-    k = round(n)
-    relative = layout.relative
-    explained = np.zeros((bands.size, relative.size), dtype=bool)
-    alias = n / k if k >= 2 else 1.0
-    in_range = np.abs(alias * relative - 1.0) <= search
-    if alias == 1.0 or not in_range.any():
-        return explained
     power = evidence.power[bands]
-    cumulative, floors = cumulative_power(power), floor_curve(power)
-    lengths = np.isfinite(power).sum(axis=1)
-    top = float(lengths.max())
-    step = 1.0 / top  # relative rate step: the highest order moves by about one bin
-    grid = np.arange(1 - search, 1 + search + step, step)
-    harmonics = np.arange(0.0, top / (shaft_bins * (1 - search) * n) + 2)[:, None]
-    own = harmonics * n + np.arange(-WHEEL_ORDER_SIDEBANDS, WHEEL_ORDER_SIDEBANDS + 1.0)
-    width = np.minimum(2 + WIDTH_GROWTH * np.maximum(harmonics - 1, 0), MAX_WIDTH)
-    reach = SHARED_BINS + 1 + width / 2 + harmonics * n * shaft_bins * layout.slip / 2
-    keep = own > 0
-    own, reach = own[keep], np.broadcast_to(reach, keep.shape)[keep]
-    combs = (cumulative, floors, lengths)
-    wheel = _integer_combs(*combs, grid * shaft_bins, own / alias, reach, k)
-    race = _integer_combs(*combs, grid * shaft_bins / alias, own, reach, k)
-    comb_step = float(relative[1] - relative[0]) if relative.size > 1 else 0.0
-    window = 2 * math.ceil((comb_step / 2 + 1.0 / (k * shaft_bins)) / step) + 1
-    wheel = minimum_filter1d(wheel, window, axis=1, mode="nearest") + math.log(window)
-    race = minimum_filter1d(race, window, axis=1, mode="nearest") + math.log(window)
-    at = np.clip(np.rint((alias * relative - grid[0]) / step).astype(int), 0, grid.size - 1)
-    explained = (wheel[:, at] < present_log_p) & (wheel[:, at] < race[:, at])
-    return explained & in_range[None, :]
+    lengths = tuple(np.isfinite(power).sum(axis=1).tolist())
+    test = _wheel_order_layout(layout, family, lengths, power.shape[1], search)
+    if test is None:
+        return np.zeros((bands.size, layout.relative.size), dtype=bool)
+    terms = _line_terms(evidence.cumulative[bands], evidence.floor[bands])
+    bonus = math.log(test.window)
+    wheel = minimum_filter1d(_integer_combs(terms, test.wheel), test.window, axis=1, mode="nearest")
+    wheel = wheel[:, test.at] + bonus
+    explained = (wheel < present_log_p) & test.in_range[None, :]
+    if not explained.any():
+        return explained
+    race = minimum_filter1d(_integer_combs(terms, test.race), test.window, axis=1, mode="nearest")
+    return explained & (wheel < race[:, test.at] + bonus)
 
 
 def wheel_order_lines(
