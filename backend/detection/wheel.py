@@ -443,15 +443,15 @@ def _proper_divisors(k: int) -> tuple[int, ...]:
 @dataclass(frozen=True, eq=False)
 class IntegerCombs:
     """Where the combs of integer orders of ``_integer_combs`` fall in the SES (read-only):
-    ``start`` (G, M) the first of the 2 bins order m = 1 .. M of each rate is read over,
-    ``valid`` (B, G, M) whether it is read (clear of the race's own lines, inside the band's
-    SES), ``divisors`` the proper divisors d of k whose combs of orders m d are tried and
-    ``n_lines`` (D, B, G) each such comb's lines less the strongest."""
+    for each proper divisor d of k in ``divisors``, ``lines[i]`` (B, G, M / d) the orders
+    m d of each rate as flat indices into the bands' line terms (``_line_terms``: the first
+    of the 2 bins each is read over), an order not read (near the race's own lines, outside
+    the band's SES) at a term of 0 past each band's last, and ``n_lines[i]`` (B, G) the
+    lines each comb reads less the strongest."""
 
-    start: np.ndarray
-    valid: np.ndarray
     divisors: tuple[int, ...]
-    n_lines: np.ndarray
+    lines: tuple[np.ndarray, ...]
+    n_lines: tuple[np.ndarray, ...]
 
 
 def _integer_layout(
@@ -474,36 +474,76 @@ def _integer_layout(
     positions = rate_bins[:, None] * orders[None, :]
     start = np.minimum(np.maximum(np.ceil(positions - 1.0).astype(int), 1), n_bins - 3)
     valid = clear[None] & (start + 2 < lengths[:, None, None])  # (B, G, M)
+    # _line_terms has n_bins - 1 terms per band and a 0 after them
+    rows = n_bins * np.arange(lengths.size)[:, None, None]
+    flat = np.where(valid, start[None] + rows, rows + n_bins - 1)
     divisors = _proper_divisors(k)
-    n_lines = np.array([valid[:, :, d - 1 :: d].sum(axis=2) - 1 for d in divisors])
-    for a in (start, valid, n_lines):
+    # orders d, 2d, ...: columns d - 1, 2d - 1, ...
+    lines = tuple(np.ascontiguousarray(flat[:, :, d - 1 :: d]) for d in divisors)
+    n_lines = tuple(valid[:, :, d - 1 :: d].sum(axis=2) - 1 for d in divisors)
+    for a in (*lines, *n_lines):
         a.flags.writeable = False
-    return IntegerCombs(start, valid, divisors, n_lines)
+    return IntegerCombs(divisors, lines, n_lines)
 
 
 def _line_terms(cumulative: np.ndarray, floor: np.ndarray) -> np.ndarray:
-    """-2 ln p (B, bins - 1) of a line read over SES bins s and s + 1 against the floor at
-    s, for every s (``cumulative`` and ``floor`` as in ``CombScan``): the Fisher terms of
-    every line ``_integer_combs`` may read, each bin's once."""
+    """-2 ln p (B, bins) of a line read over SES bins s and s + 1 against the floor at s,
+    for every s < bins - 1 (``cumulative`` and ``floor`` as in ``CombScan``), and a 0 last:
+    the Fisher terms of every line ``_integer_combs`` may read, each bin's once."""
     line = cumulative[:, 2:] - cumulative[:, :-2]
     floors = floor[:, : line.shape[1]]
     ratio = np.divide(line, floors, out=np.zeros_like(line), where=floors > 0)
-    return -2.0 * line_log_p(ratio, 2, FLOOR_BLOCK)
+    terms = np.zeros(floor.shape)
+    terms[:, :-1] = -2.0 * line_log_p(ratio, 2, FLOOR_BLOCK)
+    return terms
 
 
-def _integer_combs(terms_by_bin: np.ndarray, combs: IntegerCombs) -> np.ndarray:
+FISHER_MARGIN = 2.0  # Fisher-sum margin of ``_fisher_needed``
+
+
+@functools.lru_cache(maxsize=16)
+def _fisher_needed(log_p: float, max_lines: int) -> np.ndarray:
+    """For combs of n = 0 .. ``max_lines`` lines, a Fisher sum below which ``comb_log_p``
+    is surely above ``log_p`` (< 0): where it equals ``log_p`` (bisection on
+    ``comb_log_p`` itself), less ``FISHER_MARGIN``: over the margin ln p moves by more
+    than 0.1 (p below 0.14, up to 200 lines), its tables err by below 1e-3; +inf for no
+    line."""
+    n = np.arange(1, max_lines + 1)
+    low, high = np.zeros(n.size), np.full(n.size, 16.0)
+    while (comb_log_p(high, n) > log_p).any():
+        high *= 2
+    for _ in range(60):
+        middle = (low + high) / 2
+        above = comb_log_p(middle, n) > log_p
+        low, high = np.where(above, middle, low), np.where(above, high, middle)
+    needed = np.concatenate(([np.inf], low - FISHER_MARGIN))
+    needed.flags.writeable = False
+    return needed
+
+
+def _integer_combs(
+    terms_by_bin: np.ndarray, combs: IntegerCombs, below: float | None = None
+) -> np.ndarray:
     """ln p-value (B, G) of the best comb of integer orders m d of each rate of ``combs``
     (``IntegerCombs``) in each band's SES, d a proper divisor of k: each order read over its
     2 nearest bins against its floor (``terms_by_bin``, ``_line_terms``), Fisher over the
     orders with the strongest left out (as the shaft comb), corrected for the divisors
-    tried."""
-    terms = np.where(combs.valid, terms_by_bin[:, combs.start], 0.0)
-    best = np.zeros(terms.shape[:2])
-    for d, n_lines in zip(combs.divisors, combs.n_lines, strict=True):
-        sub = terms[:, :, d - 1 :: d]  # orders d, 2d, ...: columns d - 1, 2d - 1, ...
+    tried. With ``below``, only the values below it are wanted: a comb whose Fisher sum
+    cannot reach it (``_fisher_needed``) reads 0 before the correction."""
+    flat = terms_by_bin.ravel()
+    best = np.zeros(combs.n_lines[0].shape)
+    log_d = math.log(len(combs.divisors))
+    for lines, n_lines in zip(combs.lines, combs.n_lines, strict=True):
+        sub = flat.take(lines)
         rest = sub.sum(axis=2) - sub.max(axis=2, initial=0.0)
-        np.minimum(best, comb_log_p(rest, n_lines), out=best)
-    return best + math.log(len(combs.divisors))
+        if below is None:
+            np.minimum(best, comb_log_p(rest, n_lines), out=best)
+            continue
+        needed = _fisher_needed(below - log_d, int(n_lines.max(initial=0)))
+        reach = rest >= needed[np.maximum(n_lines, 0)]
+        if reach.any():
+            best[reach] = np.minimum(best[reach], comb_log_p(rest[reach], n_lines[reach]))
+    return best + log_d
 
 
 @dataclass(frozen=True, eq=False)
@@ -560,21 +600,22 @@ def wheel_order_combs(
     evidence: CombScan, family: int, bands: np.ndarray, search: float, present_log_p: float
 ) -> np.ndarray:
     """(b, C): in the SES of ``bands`` (b indices), the combs of race ``family`` whose lines
-    integer wheel orders explain better than the race (issue 16: a wheel flat's comb of
-    integer orders matched by the BPFI comb). The race's order n lies near the whole order
-    k = round(n): comb c (shaft rate f' = ``relative[c]`` times the nominal rate) has its
-    lines h n f' + s f' at the orders h k + s k / n of the rate f_k = n f' / k, within the
-    slip tolerance of integer orders. Comb c is explained when f_k lies in the shaft search
-    range (``search``) and the best comb of integer orders (``_integer_combs``; the race's
-    lines h n + s, every harmonic h >= 0 and |s| <= ``WHEEL_ORDER_SIDEBANDS``, left out,
-    within ``SHARED_BINS``
-    plus both lines' half widths plus half the slip tolerance) of a rate within half a comb
-    step plus one bin at order k of f_k is present (ln p, corrected for the rates tried,
-    below ``present_log_p``) and stronger than the same comb at a rate as near the race's
-    own shaft rate f': a wheel-order source (a flat's impacts) makes the other orders of
-    f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'. The
-    race's combs are read only where the wheel's is present (the rest cannot be explained);
-    ``_wheel_order_layout`` holds what does not depend on the spectra."""
+        integer wheel orders explain better than the race (issue 16: a wheel flat's comb of
+        integer orders matched by the BPFI comb). The race's order n lies near the whole order
+        k = round(n): comb c (shaft rate f' = ``relative[c]`` times the nominal rate) has its
+        lines h n f' + s f' at the orders h k + s k / n of the rate f_k = n f' / k, within the
+        slip tolerance of integer orders. Comb c is explained when f_k lies in the shaft search
+        range (``search``) and the best comb of integer orders (``_integer_combs``; the race's
+        lines h n + s, every harmonic h >= 0 and |s| <= ``WHEEL_ORDER_SIDEBANDS``, left out,
+        within ``SHARED_BINS``
+        plus both lines' half widths plus half the slip tolerance) of a rate within half a comb
+        step plus one bin at order k of f_k is present (ln p, corrected for the rates tried,
+        below ``present_log_p``) and stronger than the same comb at a rate as near the race's
+        own shaft rate f': a wheel-order source (a flat's impacts) makes the other orders of
+        f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'. The
+        wheel's combs are read only where they may be present, the race's only where the
+    wheel's is (the rest cannot be explained);
+        ``_wheel_order_layout`` holds what does not depend on the spectra."""
     layout = evidence.layout
     power = evidence.power[bands]
     lengths = tuple(np.isfinite(power).sum(axis=1).tolist())
@@ -583,7 +624,8 @@ def wheel_order_combs(
         return np.zeros((bands.size, layout.relative.size), dtype=bool)
     terms = _line_terms(evidence.cumulative[bands], evidence.floor[bands])
     bonus = math.log(test.window)
-    wheel = minimum_filter1d(_integer_combs(terms, test.wheel), test.window, axis=1, mode="nearest")
+    wheel = _integer_combs(terms, test.wheel, present_log_p - bonus)
+    wheel = minimum_filter1d(wheel, test.window, axis=1, mode="nearest")
     wheel = wheel[:, test.at] + bonus
     explained = (wheel < present_log_p) & test.in_range[None, :]
     if not explained.any():

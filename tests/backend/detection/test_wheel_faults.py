@@ -10,11 +10,14 @@ import numpy as np
 import pytest
 
 from backend.detection import diagnose
+from backend.detection.indicators import comb_log_p
 from backend.detection.wheel import (
+    FISHER_MARGIN,
     FLAT_ALARM_FRACTION,
     FLAT_MIN_PEAK_RATIO,
     FLAT_WARNING_FRACTION,
     POLYGON_ALARM_MPS2,
+    _fisher_needed,
     angle_energy,
 )
 
@@ -155,3 +158,16 @@ def test_angle_energy_of_an_impact_train_and_of_noise() -> None:
     for spread in (np.sin(2 * np.pi * 20 * 29.0 * t), np.random.default_rng(1).standard_normal(n)):
         energy = angle_energy(spread, FS, 29.0, 0.08)
         assert energy.fraction < 0.1 and energy.peak_ratio < FLAT_MIN_PEAK_RATIO
+
+
+@pytest.mark.parametrize("log_p", [-2.0, -8.2, -30.0])
+def test_a_wheel_order_comb_below_its_needed_fisher_sum_cannot_be_present(log_p: float) -> None:
+    """``wheel._fisher_needed``: every Fisher sum below it gives a comb p-value above
+    ``log_p`` (1 to 200 lines), and one just past the margin reaches ``log_p``: the combs
+    the wheel-order test skips could not have been present."""
+    needed = _fisher_needed(log_p, 200)
+    n = np.arange(1, 201)
+    sums = needed[1:, None] * np.linspace(0.0, 1.0, 501)[None, :]
+    assert np.all(comb_log_p(sums, n[:, None]) > log_p)
+    assert np.all(comb_log_p(needed[1:] + FISHER_MARGIN + 1e-6, n) <= log_p)
+    assert needed[0] == np.inf
