@@ -74,7 +74,7 @@ from typing import Literal
 import numpy as np
 import scipy.fft as sfft
 from scipy.ndimage import minimum_filter1d
-from scipy.special import gammaincc
+from scipy.special import gammaincc, gammaln, xlogy
 
 from backend.detection.indicators import (
     FLOOR_BLOCK,
@@ -498,27 +498,16 @@ def _line_terms(cumulative: np.ndarray, floor: np.ndarray) -> np.ndarray:
     return terms
 
 
-FISHER_MARGIN = 2.0  # Fisher-sum margin of ``_fisher_needed``
+TABLE_ERROR = 0.01  # above the tail tables' error in ln p (``indicators.comb_log_p``)
 
 
-@functools.lru_cache(maxsize=16)
-def _fisher_needed(log_p: float, max_lines: int) -> np.ndarray:
-    """For combs of n = 0 .. ``max_lines`` lines, a Fisher sum below which ``comb_log_p``
-    is surely above ``log_p`` (< 0): where it equals ``log_p`` (bisection on
-    ``comb_log_p`` itself), less ``FISHER_MARGIN``: over the margin ln p moves by more
-    than 0.1 (p below 0.14, up to 200 lines), its tables err by below 1e-3; +inf for no
-    line."""
-    n = np.arange(1, max_lines + 1)
-    low, high = np.zeros(n.size), np.full(n.size, 16.0)
-    while (comb_log_p(high, n) > log_p).any():
-        high *= 2
-    for _ in range(60):
-        middle = (low + high) / 2
-        above = comb_log_p(middle, n) > log_p
-        low, high = np.where(above, middle, low), np.where(above, high, middle)
-    needed = np.concatenate(([np.inf], low - FISHER_MARGIN))
-    needed.flags.writeable = False
-    return needed
+def _fisher_log_p_floor(fisher: np.ndarray, n_lines: np.ndarray) -> np.ndarray:
+    """A lower bound of ln P(chi2(2 n) > x) for sums ``fisher`` = x >= 0 of ``n_lines`` =
+    n >= 1 lines: the largest term of its Poisson series exp(-h) sum_{i<n} h^i / i!,
+    h = x / 2, at i = min(floor(h), n - 1) (every term is positive)."""
+    half = fisher / 2
+    i = np.clip(np.floor(half), 0, n_lines - 1)
+    return xlogy(i, half) - half - gammaln(i + 1)
 
 
 def _integer_combs(
@@ -528,8 +517,9 @@ def _integer_combs(
     (``IntegerCombs``) in each band's SES, d a proper divisor of k: each order read over its
     2 nearest bins against its floor (``terms_by_bin``, ``_line_terms``), Fisher over the
     orders with the strongest left out (as the shaft comb), corrected for the divisors
-    tried. With ``below``, only the values below it are wanted: a comb whose Fisher sum
-    cannot reach it (``_fisher_needed``) reads 0 before the correction."""
+    tried. With ``below``, only the values below it are wanted: a comb whose p-value
+    cannot reach it (``_fisher_log_p_floor`` above it by ``TABLE_ERROR``) reads 0 before
+    the correction."""
     flat = terms_by_bin.ravel()
     best = np.zeros(combs.n_lines[0].shape)
     log_d = math.log(len(combs.divisors))
@@ -539,8 +529,10 @@ def _integer_combs(
         if below is None:
             np.minimum(best, comb_log_p(rest, n_lines), out=best)
             continue
-        needed = _fisher_needed(below - log_d, int(n_lines.max(initial=0)))
-        reach = rest >= needed[np.maximum(n_lines, 0)]
+        reach = n_lines >= 1
+        reach[reach] = (
+            _fisher_log_p_floor(rest[reach], n_lines[reach]) <= below - log_d + TABLE_ERROR
+        )
         if reach.any():
             best[reach] = np.minimum(best[reach], comb_log_p(rest[reach], n_lines[reach]))
     return best + log_d
@@ -550,13 +542,19 @@ def _integer_combs(
 class WheelOrderLayout:
     """What ``wheel_order_combs`` needs that does not depend on the spectra (read-only):
     ``in_range`` (C) the combs whose rate f_k lies in the shaft search range, the integer
-    combs of the rates near f_k (``wheel``) and near the race's shaft rate (``race``) on
-    one grid, the width ``window`` (grid steps) of the rates within half a comb step plus
-    one bin at order k, and ``at`` (C) the grid point of each comb's f_k."""
+    combs of the rates near f_k (``wheel``) on a grid of ``rates_bins`` (G, SES bins, those
+    near the race's shaft rate are these over ``alias`` = n / k), the race's own lines
+    ``own`` (orders of its shaft rate) left out within ``reach`` bins, the width ``window``
+    (grid steps) of the rates within half a comb step plus one bin at order k, and ``at``
+    (C) the grid point of each comb's f_k."""
 
     in_range: np.ndarray
     wheel: IntegerCombs
-    race: IntegerCombs
+    rates_bins: np.ndarray
+    alias: float
+    k: int
+    own: np.ndarray
+    reach: np.ndarray
     window: int
     at: np.ndarray
 
@@ -586,36 +584,49 @@ def _wheel_order_layout(
     reach = SHARED_BINS + 1 + width / 2 + harmonics * n * shaft_bins * layout.slip / 2
     keep = own > 0
     own, reach = own[keep], np.broadcast_to(reach, keep.shape)[keep]
-    wheel = _integer_layout(n_bins, ends, grid * shaft_bins, own / alias, reach, k)
-    race = _integer_layout(n_bins, ends, grid * shaft_bins / alias, own, reach, k)
+    rates_bins = grid * shaft_bins
+    wheel = _integer_layout(n_bins, ends, rates_bins, own / alias, reach, k)
     comb_step = float(relative[1] - relative[0]) if relative.size > 1 else 0.0
     window = 2 * math.ceil((comb_step / 2 + 1.0 / (k * shaft_bins)) / step) + 1
     at = np.clip(np.rint((alias * relative - grid[0]) / step).astype(int), 0, grid.size - 1)
-    in_range.flags.writeable = False
-    at.flags.writeable = False
-    return WheelOrderLayout(in_range, wheel, race, window, at)
+    for a in (in_range, rates_bins, own, reach, at):
+        a.flags.writeable = False
+    return WheelOrderLayout(in_range, wheel, rates_bins, alias, k, own, reach, window, at)
+
+
+@functools.lru_cache(maxsize=32)
+def _race_combs(
+    layout: CombLayout, family: int, lengths: tuple[int, ...], n_bins: int, search: float
+) -> IntegerCombs:
+    """The integer combs of the rates near the race's own shaft rate of
+    ``_wheel_order_layout`` (the same arguments, not None), built when first needed and
+    cached."""
+    test = _wheel_order_layout(layout, family, lengths, n_bins, search)
+    assert test is not None
+    rates = test.rates_bins / test.alias
+    return _integer_layout(n_bins, np.array(lengths), rates, test.own, test.reach, test.k)
 
 
 def wheel_order_combs(
     evidence: CombScan, family: int, bands: np.ndarray, search: float, present_log_p: float
 ) -> np.ndarray:
     """(b, C): in the SES of ``bands`` (b indices), the combs of race ``family`` whose lines
-        integer wheel orders explain better than the race (issue 16: a wheel flat's comb of
-        integer orders matched by the BPFI comb). The race's order n lies near the whole order
-        k = round(n): comb c (shaft rate f' = ``relative[c]`` times the nominal rate) has its
-        lines h n f' + s f' at the orders h k + s k / n of the rate f_k = n f' / k, within the
-        slip tolerance of integer orders. Comb c is explained when f_k lies in the shaft search
-        range (``search``) and the best comb of integer orders (``_integer_combs``; the race's
-        lines h n + s, every harmonic h >= 0 and |s| <= ``WHEEL_ORDER_SIDEBANDS``, left out,
-        within ``SHARED_BINS``
-        plus both lines' half widths plus half the slip tolerance) of a rate within half a comb
-        step plus one bin at order k of f_k is present (ln p, corrected for the rates tried,
-        below ``present_log_p``) and stronger than the same comb at a rate as near the race's
-        own shaft rate f': a wheel-order source (a flat's impacts) makes the other orders of
-        f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'. The
-        wheel's combs are read only where they may be present, the race's only where the
-    wheel's is (the rest cannot be explained);
-        ``_wheel_order_layout`` holds what does not depend on the spectra."""
+    integer wheel orders explain better than the race (issue 16: a wheel flat's comb of
+    integer orders matched by the BPFI comb). The race's order n lies near the whole order
+    k = round(n): comb c (shaft rate f' = ``relative[c]`` times the nominal rate) has its
+    lines h n f' + s f' at the orders h k + s k / n of the rate f_k = n f' / k, within the
+    slip tolerance of integer orders. Comb c is explained when f_k lies in the shaft search
+    range (``search``) and the best comb of integer orders (``_integer_combs``; the race's
+    lines h n + s, every harmonic h >= 0 and |s| <= ``WHEEL_ORDER_SIDEBANDS``, left out,
+    within ``SHARED_BINS``
+    plus both lines' half widths plus half the slip tolerance) of a rate within half a comb
+    step plus one bin at order k of f_k is present (ln p, corrected for the rates tried,
+    below ``present_log_p``) and stronger than the same comb at a rate as near the race's
+    own shaft rate f': a wheel-order source (a flat's impacts) makes the other orders of
+    f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'. The
+    wheel's combs are read only where they may be present, the race's only where the
+    wheel's is (the rest cannot be explained); what does not depend on the spectra is
+    cached (``_wheel_order_layout``, ``_race_combs``)."""
     layout = evidence.layout
     power = evidence.power[bands]
     lengths = tuple(np.isfinite(power).sum(axis=1).tolist())
@@ -630,7 +641,8 @@ def wheel_order_combs(
     explained = (wheel < present_log_p) & test.in_range[None, :]
     if not explained.any():
         return explained
-    race = minimum_filter1d(_integer_combs(terms, test.race), test.window, axis=1, mode="nearest")
+    race = _integer_combs(terms, _race_combs(layout, family, lengths, power.shape[1], search))
+    race = minimum_filter1d(race, test.window, axis=1, mode="nearest")
     return explained & (wheel < race[:, test.at] + bonus)
 
 

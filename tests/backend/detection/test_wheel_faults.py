@@ -12,12 +12,12 @@ import pytest
 from backend.detection import diagnose
 from backend.detection.indicators import comb_log_p
 from backend.detection.wheel import (
-    FISHER_MARGIN,
     FLAT_ALARM_FRACTION,
     FLAT_MIN_PEAK_RATIO,
     FLAT_WARNING_FRACTION,
     POLYGON_ALARM_MPS2,
-    _fisher_needed,
+    TABLE_ERROR,
+    _fisher_log_p_floor,
     angle_energy,
 )
 
@@ -160,14 +160,13 @@ def test_angle_energy_of_an_impact_train_and_of_noise() -> None:
         assert energy.fraction < 0.1 and energy.peak_ratio < FLAT_MIN_PEAK_RATIO
 
 
-@pytest.mark.parametrize("log_p", [-2.0, -8.2, -30.0])
-def test_a_wheel_order_comb_below_its_needed_fisher_sum_cannot_be_present(log_p: float) -> None:
-    """``wheel._fisher_needed``: every Fisher sum below it gives a comb p-value above
-    ``log_p`` (1 to 200 lines), and one just past the margin reaches ``log_p``: the combs
-    the wheel-order test skips could not have been present."""
-    needed = _fisher_needed(log_p, 200)
-    n = np.arange(1, 201)
-    sums = needed[1:, None] * np.linspace(0.0, 1.0, 501)[None, :]
-    assert np.all(comb_log_p(sums, n[:, None]) > log_p)
-    assert np.all(comb_log_p(needed[1:] + FISHER_MARGIN + 1e-6, n) <= log_p)
-    assert needed[0] == np.inf
+def test_the_fisher_floor_of_the_wheel_order_test_lies_below_the_comb_p_value() -> None:
+    """``wheel._fisher_log_p_floor`` is below ``comb_log_p`` (less its tables' error) for
+    1 to 200 lines and Fisher sums 0 to 20 000 (tables, far tables and the exact tail): a
+    comb the wheel-order test skips could not have been present; for one line it is the
+    tail itself, ln p = -x / 2."""
+    n = np.arange(1, 201)[:, None]
+    sums = np.concatenate((np.linspace(0.0, 600.0, 1201), np.linspace(600.0, 20_000.0, 971)))
+    floor = _fisher_log_p_floor(sums[None, :], n)
+    assert np.all(comb_log_p(sums[None, :], n) >= floor - TABLE_ERROR / 10)
+    assert np.allclose(floor[0], -sums / 2)
