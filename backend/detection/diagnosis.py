@@ -473,8 +473,9 @@ def _wheel_order_tested(
     """The evaluation of ``evidence`` and the band chosen (smallest ``decision``), each
     race that makes a call (``decision`` below ``call_log_p``) in the chosen band tested
     against integer wheel orders there (``wheel.wheel_order_lines``): band by band, the
-    best first, until the chosen band is one already tested or makes no call. Testing
-    only weakens a race, so the bands left untested could not have been chosen."""
+    best first, until the chosen band is one already tested or makes no call, or the test
+    explains no new line (the evaluation stays the same). Testing only weakens a race, so
+    the bands left untested could not have been chosen."""
     evaluation = evaluate(evidence, competitors, rival_log_p)
     explained = np.zeros(evidence.log_p.shape, dtype=bool)
     done = np.zeros(evaluation.decision.shape[0], dtype=bool)
