@@ -473,8 +473,9 @@ def _wheel_order_tested(
     """The evaluation of ``evidence`` and the band chosen (smallest ``decision``), each
     race that makes a call (``decision`` below ``call_log_p``) in the chosen band tested
     against integer wheel orders there (``wheel.wheel_order_lines``): band by band, the
-    best first, until the chosen band is one already tested or makes no call. Testing
-    only weakens a race, so the bands left untested could not have been chosen."""
+    best first, until the chosen band is one already tested or makes no call, or the test
+    explains no new line (the evaluation stays the same). Testing only weakens a race, so
+    the bands left untested could not have been chosen."""
     evaluation = evaluate(evidence, competitors, rival_log_p)
     explained = np.zeros(evidence.log_p.shape, dtype=bool)
     done = np.zeros(evaluation.decision.shape[0], dtype=bool)
@@ -487,9 +488,12 @@ def _wheel_order_tested(
         done[chosen] = True
         bands = np.arange(done.size) == chosen
         tested = {name: bands & call for name, call in zip(DECISION_FAULTS, calls, strict=True)}
-        explained |= wheel_order_lines(
+        found = wheel_order_lines(
             evidence, tested, config.shaft_search, math.log(config.warning_probability)
         )
+        if not (found & ~explained).any():  # nothing new explained: the same evaluation
+            return evaluation, chosen
+        explained |= found
         evaluation = evaluate(evidence, competitors, rival_log_p, explained)
 
 

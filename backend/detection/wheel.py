@@ -74,16 +74,16 @@ from typing import Literal
 import numpy as np
 import scipy.fft as sfft
 from scipy.ndimage import minimum_filter1d
-from scipy.special import gammaincc
+from scipy.special import gammaincc, gammaln, xlogy
 
 from backend.detection.indicators import (
     FLOOR_BLOCK,
     MAX_WIDTH,
     SHARED_BINS,
     WIDTH_GROWTH,
+    CombLayout,
     CombScan,
     comb_log_p,
-    cumulative_power,
     floor_curve,
     line_log_p,
 )
@@ -440,21 +440,31 @@ def _proper_divisors(k: int) -> tuple[int, ...]:
     return tuple(d for d in range(1, k) if k % d == 0)
 
 
-def _integer_combs(
-    cumulative: np.ndarray,
-    floors: np.ndarray,
+@dataclass(frozen=True, eq=False)
+class IntegerCombs:
+    """Where the combs of integer orders of ``_integer_combs`` fall in the SES (read-only):
+    for each proper divisor d of k in ``divisors``, ``lines[i]`` (B, G, M / d) the orders
+    m d of each rate as flat indices into the bands' line terms (``_line_terms``: the first
+    of the 2 bins each is read over), an order not read (near the race's own lines, outside
+    the band's SES) at a term of 0 past each band's last, and ``n_lines[i]`` (B, G) the
+    lines each comb reads less the strongest."""
+
+    divisors: tuple[int, ...]
+    lines: tuple[np.ndarray, ...]
+    n_lines: tuple[np.ndarray, ...]
+
+
+def _integer_layout(
+    n_bins: int,
     lengths: np.ndarray,
     rate_bins: np.ndarray,
     own_orders: np.ndarray,
     own_bins: np.ndarray,
     k: int,
-) -> np.ndarray:
-    """ln p-value (B, G) of the best comb of integer orders m d of each rate of
-    ``rate_bins`` (G, SES bins) in each band's SES (``cumulative`` sums and ``floors`` as
-    in ``indicators.scan``, ``lengths`` valid bins), d a proper divisor of ``k``: each
-    order read over its 2 nearest bins against its floor, Fisher over the orders with the
-    strongest left out (as the shaft comb), corrected for the divisors tried. An order
-    within ``own_bins`` of one of ``own_orders`` (the race's own lines) is left out."""
+) -> IntegerCombs:
+    """The ``IntegerCombs`` of rates ``rate_bins`` (G, SES bins) in SES of ``n_bins`` bins
+    with ``lengths`` (B) valid bins: an order within ``own_bins`` of one of ``own_orders``
+    (the race's own lines) is left out."""
     orders = np.arange(1, int(lengths.max() / rate_bins.min()) + 2.0)
     # order m lies within own_bins[j] of own order j at rates r <= own_bins[j] / |m - o_j|
     gap = np.abs(orders[:, None] - own_orders[None, :])
@@ -462,20 +472,139 @@ def _integer_combs(
         slowest = (own_bins / gap).max(axis=1)
     clear = rate_bins[:, None] > slowest[None, :]  # (G, M)
     positions = rate_bins[:, None] * orders[None, :]
-    start = np.minimum(np.maximum(np.ceil(positions - 1.0).astype(int), 1), floors.shape[1] - 3)
+    start = np.minimum(np.maximum(np.ceil(positions - 1.0).astype(int), 1), n_bins - 3)
     valid = clear[None] & (start + 2 < lengths[:, None, None])  # (B, G, M)
-    line = cumulative[:, start + 2] - cumulative[:, start]
-    floor = floors[:, start]
-    ratio = np.divide(line, floor, out=np.zeros_like(line), where=valid & (floor > 0))
-    terms = np.where(valid, -2.0 * line_log_p(ratio, 2, FLOOR_BLOCK), 0.0)
+    # _line_terms has n_bins - 1 terms per band and a 0 after them
+    rows = n_bins * np.arange(lengths.size)[:, None, None]
+    flat = np.where(valid, start[None] + rows, rows + n_bins - 1)
     divisors = _proper_divisors(k)
-    best = np.zeros(terms.shape[:2])
-    for d in divisors:  # orders d, 2d, ...: columns d - 1, 2d - 1, ...
-        sub = terms[:, :, d - 1 :: d]
+    # orders d, 2d, ...: columns d - 1, 2d - 1, ...
+    lines = tuple(np.ascontiguousarray(flat[:, :, d - 1 :: d]) for d in divisors)
+    n_lines = tuple(valid[:, :, d - 1 :: d].sum(axis=2) - 1 for d in divisors)
+    for a in (*lines, *n_lines):
+        a.flags.writeable = False
+    return IntegerCombs(divisors, lines, n_lines)
+
+
+def _line_terms(cumulative: np.ndarray, floor: np.ndarray) -> np.ndarray:
+    """-2 ln p (B, bins) of a line read over SES bins s and s + 1 against the floor at s,
+    for every s < bins - 1 (``cumulative`` and ``floor`` as in ``CombScan``), and a 0 last:
+    the Fisher terms of every line ``_integer_combs`` may read, each bin's once."""
+    line = cumulative[:, 2:] - cumulative[:, :-2]
+    floors = floor[:, : line.shape[1]]
+    ratio = np.divide(line, floors, out=np.zeros_like(line), where=floors > 0)
+    terms = np.zeros(floor.shape)
+    terms[:, :-1] = -2.0 * line_log_p(ratio, 2, FLOOR_BLOCK)
+    return terms
+
+
+TABLE_ERROR = 0.01  # above the tail tables' error in ln p (``indicators.comb_log_p``)
+
+
+def _fisher_log_p_floor(fisher: np.ndarray, n_lines: np.ndarray) -> np.ndarray:
+    """A lower bound of ln P(chi2(2 n) > x) for sums ``fisher`` = x >= 0 of ``n_lines`` =
+    n >= 1 lines: the largest term of its Poisson series exp(-h) sum_{i<n} h^i / i!,
+    h = x / 2, at i = min(floor(h), n - 1) (every term is positive)."""
+    half = fisher / 2
+    i = np.clip(np.floor(half), 0, n_lines - 1)
+    return xlogy(i, half) - half - gammaln(i + 1)
+
+
+def _integer_combs(
+    terms_by_bin: np.ndarray, combs: IntegerCombs, below: float | None = None
+) -> np.ndarray:
+    """ln p-value (B, G) of the best comb of integer orders m d of each rate of ``combs``
+    (``IntegerCombs``) in each band's SES, d a proper divisor of k: each order read over its
+    2 nearest bins against its floor (``terms_by_bin``, ``_line_terms``), Fisher over the
+    orders with the strongest left out (as the shaft comb), corrected for the divisors
+    tried. With ``below``, only the values below it are wanted: a comb whose p-value
+    cannot reach it (``_fisher_log_p_floor`` above it by ``TABLE_ERROR``) reads 0 before
+    the correction."""
+    flat = terms_by_bin.ravel()
+    best = np.zeros(combs.n_lines[0].shape)
+    log_d = math.log(len(combs.divisors))
+    for lines, n_lines in zip(combs.lines, combs.n_lines, strict=True):
+        sub = flat.take(lines)
         rest = sub.sum(axis=2) - sub.max(axis=2, initial=0.0)
-        n_lines = valid[:, :, d - 1 :: d].sum(axis=2) - 1
-        np.minimum(best, comb_log_p(rest, n_lines), out=best)
-    return best + math.log(len(divisors))
+        if below is None:
+            np.minimum(best, comb_log_p(rest, n_lines), out=best)
+            continue
+        reach = n_lines >= 1
+        reach[reach] = (
+            _fisher_log_p_floor(rest[reach], n_lines[reach]) <= below - log_d + TABLE_ERROR
+        )
+        if reach.any():
+            best[reach] = np.minimum(best[reach], comb_log_p(rest[reach], n_lines[reach]))
+    return best + log_d
+
+
+@dataclass(frozen=True, eq=False)
+class WheelOrderLayout:
+    """What ``wheel_order_combs`` needs that does not depend on the spectra (read-only):
+    ``in_range`` (C) the combs whose rate f_k lies in the shaft search range, the integer
+    combs of the rates near f_k (``wheel``) on a grid of ``rates_bins`` (G, SES bins, those
+    near the race's shaft rate are these over ``alias`` = n / k), the race's own lines
+    ``own`` (orders of its shaft rate) left out within ``reach`` bins, the width ``window``
+    (grid steps) of the rates within half a comb step plus one bin at order k, and ``at``
+    (C) the grid point of each comb's f_k."""
+
+    in_range: np.ndarray
+    wheel: IntegerCombs
+    rates_bins: np.ndarray
+    alias: float
+    k: int
+    own: np.ndarray
+    reach: np.ndarray
+    window: int
+    at: np.ndarray
+
+
+@functools.lru_cache(maxsize=32)
+def _wheel_order_layout(
+    layout: CombLayout, family: int, lengths: tuple[int, ...], n_bins: int, search: float
+) -> WheelOrderLayout | None:
+    """The ``WheelOrderLayout`` of race ``family`` of ``layout`` in SES of ``n_bins`` bins
+    with ``lengths`` valid bins, None when no comb can be explained (the race's order is
+    whole, or no f_k lies within the search range); cached: windows at one speed share it."""
+    shaft_bins = layout.shaft_hz / layout.step_hz
+    n = layout.families[family].fault_hz / layout.shaft_hz
+    k = round(n)
+    relative = layout.relative
+    alias = n / k if k >= 2 else 1.0
+    in_range = np.abs(alias * relative - 1.0) <= search
+    if alias == 1.0 or not in_range.any():
+        return None
+    ends = np.array(lengths)
+    top = float(ends.max())
+    step = 1.0 / top  # relative rate step: the highest order moves by about one bin
+    grid = np.arange(1 - search, 1 + search + step, step)
+    harmonics = np.arange(0.0, top / (shaft_bins * (1 - search) * n) + 2)[:, None]
+    own = harmonics * n + np.arange(-WHEEL_ORDER_SIDEBANDS, WHEEL_ORDER_SIDEBANDS + 1.0)
+    width = np.minimum(2 + WIDTH_GROWTH * np.maximum(harmonics - 1, 0), MAX_WIDTH)
+    reach = SHARED_BINS + 1 + width / 2 + harmonics * n * shaft_bins * layout.slip / 2
+    keep = own > 0
+    own, reach = own[keep], np.broadcast_to(reach, keep.shape)[keep]
+    rates_bins = grid * shaft_bins
+    wheel = _integer_layout(n_bins, ends, rates_bins, own / alias, reach, k)
+    comb_step = float(relative[1] - relative[0]) if relative.size > 1 else 0.0
+    window = 2 * math.ceil((comb_step / 2 + 1.0 / (k * shaft_bins)) / step) + 1
+    at = np.clip(np.rint((alias * relative - grid[0]) / step).astype(int), 0, grid.size - 1)
+    for a in (in_range, rates_bins, own, reach, at):
+        a.flags.writeable = False
+    return WheelOrderLayout(in_range, wheel, rates_bins, alias, k, own, reach, window, at)
+
+
+@functools.lru_cache(maxsize=32)
+def _race_combs(
+    layout: CombLayout, family: int, lengths: tuple[int, ...], n_bins: int, search: float
+) -> IntegerCombs:
+    """The integer combs of the rates near the race's own shaft rate of
+    ``_wheel_order_layout`` (the same arguments, not None), built when first needed and
+    cached."""
+    test = _wheel_order_layout(layout, family, lengths, n_bins, search)
+    assert test is not None
+    rates = test.rates_bins / test.alias
+    return _integer_layout(n_bins, np.array(lengths), rates, test.own, test.reach, test.k)
 
 
 def wheel_order_combs(
@@ -494,39 +623,27 @@ def wheel_order_combs(
     step plus one bin at order k of f_k is present (ln p, corrected for the rates tried,
     below ``present_log_p``) and stronger than the same comb at a rate as near the race's
     own shaft rate f': a wheel-order source (a flat's impacts) makes the other orders of
-    f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'."""
+    f_k, a race fault (its load zone, or a wheel fault on its own axle) orders of f'. The
+    wheel's combs are read only where they may be present, the race's only where the
+    wheel's is (the rest cannot be explained); what does not depend on the spectra is
+    cached (``_wheel_order_layout``, ``_race_combs``)."""
     layout = evidence.layout
-    shaft_bins = layout.shaft_hz / layout.step_hz
-    n = layout.families[family].fault_hz / layout.shaft_hz
-    k = round(n)
-    relative = layout.relative
-    explained = np.zeros((bands.size, relative.size), dtype=bool)
-    alias = n / k if k >= 2 else 1.0
-    in_range = np.abs(alias * relative - 1.0) <= search
-    if alias == 1.0 or not in_range.any():
-        return explained
     power = evidence.power[bands]
-    cumulative, floors = cumulative_power(power), floor_curve(power)
-    lengths = np.isfinite(power).sum(axis=1)
-    top = float(lengths.max())
-    step = 1.0 / top  # relative rate step: the highest order moves by about one bin
-    grid = np.arange(1 - search, 1 + search + step, step)
-    harmonics = np.arange(0.0, top / (shaft_bins * (1 - search) * n) + 2)[:, None]
-    own = harmonics * n + np.arange(-WHEEL_ORDER_SIDEBANDS, WHEEL_ORDER_SIDEBANDS + 1.0)
-    width = np.minimum(2 + WIDTH_GROWTH * np.maximum(harmonics - 1, 0), MAX_WIDTH)
-    reach = SHARED_BINS + 1 + width / 2 + harmonics * n * shaft_bins * layout.slip / 2
-    keep = own > 0
-    own, reach = own[keep], np.broadcast_to(reach, keep.shape)[keep]
-    combs = (cumulative, floors, lengths)
-    wheel = _integer_combs(*combs, grid * shaft_bins, own / alias, reach, k)
-    race = _integer_combs(*combs, grid * shaft_bins / alias, own, reach, k)
-    comb_step = float(relative[1] - relative[0]) if relative.size > 1 else 0.0
-    window = 2 * math.ceil((comb_step / 2 + 1.0 / (k * shaft_bins)) / step) + 1
-    wheel = minimum_filter1d(wheel, window, axis=1, mode="nearest") + math.log(window)
-    race = minimum_filter1d(race, window, axis=1, mode="nearest") + math.log(window)
-    at = np.clip(np.rint((alias * relative - grid[0]) / step).astype(int), 0, grid.size - 1)
-    explained = (wheel[:, at] < present_log_p) & (wheel[:, at] < race[:, at])
-    return explained & in_range[None, :]
+    lengths = tuple(np.isfinite(power).sum(axis=1).tolist())
+    test = _wheel_order_layout(layout, family, lengths, power.shape[1], search)
+    if test is None:
+        return np.zeros((bands.size, layout.relative.size), dtype=bool)
+    terms = _line_terms(evidence.cumulative[bands], evidence.floor[bands])
+    bonus = math.log(test.window)
+    wheel = _integer_combs(terms, test.wheel, present_log_p - bonus)
+    wheel = minimum_filter1d(wheel, test.window, axis=1, mode="nearest")
+    wheel = wheel[:, test.at] + bonus
+    explained = (wheel < present_log_p) & test.in_range[None, :]
+    if not explained.any():
+        return explained
+    race = _integer_combs(terms, _race_combs(layout, family, lengths, power.shape[1], search))
+    race = minimum_filter1d(race, test.window, axis=1, mode="nearest")
+    return explained & (wheel < race[:, test.at] + bonus)
 
 
 def wheel_order_lines(

@@ -10,11 +10,14 @@ import numpy as np
 import pytest
 
 from backend.detection import diagnose
+from backend.detection.indicators import comb_log_p
 from backend.detection.wheel import (
     FLAT_ALARM_FRACTION,
     FLAT_MIN_PEAK_RATIO,
     FLAT_WARNING_FRACTION,
     POLYGON_ALARM_MPS2,
+    TABLE_ERROR,
+    _fisher_log_p_floor,
     angle_energy,
 )
 
@@ -155,3 +158,15 @@ def test_angle_energy_of_an_impact_train_and_of_noise() -> None:
     for spread in (np.sin(2 * np.pi * 20 * 29.0 * t), np.random.default_rng(1).standard_normal(n)):
         energy = angle_energy(spread, FS, 29.0, 0.08)
         assert energy.fraction < 0.1 and energy.peak_ratio < FLAT_MIN_PEAK_RATIO
+
+
+def test_the_fisher_floor_of_the_wheel_order_test_lies_below_the_comb_p_value() -> None:
+    """``wheel._fisher_log_p_floor`` is below ``comb_log_p`` (less its tables' error) for
+    1 to 200 lines and Fisher sums 0 to 20 000 (tables, far tables and the exact tail): a
+    comb the wheel-order test skips could not have been present; for one line it is the
+    tail itself, ln p = -x / 2."""
+    n = np.arange(1, 201)[:, None]
+    sums = np.concatenate((np.linspace(0.0, 600.0, 1201), np.linspace(600.0, 20_000.0, 971)))
+    floor = _fisher_log_p_floor(sums[None, :], n)
+    assert np.all(comb_log_p(sums[None, :], n) >= floor - TABLE_ERROR / 10)
+    assert np.allclose(floor[0], -sums / 2)
