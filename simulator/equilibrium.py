@@ -9,7 +9,6 @@ equilibrium; Newton adds the Hertz, bearing and track deflections.
 
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from simulator.bearing.load_zone import solve_load_zone
@@ -22,27 +21,25 @@ NEWTON_TOLERANCE_N = 1e-6  # relative to the car's weight
 NEWTON_ITERATIONS = 30
 
 
-@numba.njit(cache=True)
 def force_jacobian(m, sc, x, v, x_ref, speed, irr, irr_x0, irr_dx, cols, step, of_velocity, out):
-    """out[:, j] = ∂F/∂x[cols[j]] (or ∂F/∂v) by central differences, F = M·a."""
+    """out[:, j] = ∂F/∂x[cols[j]] (or ∂F/∂v) by central differences, F = M·a (N/m, N·s/m).
+
+    A Python loop over the columns through the compiled ``accelerations`` that the
+    simulation compiles anyway (a compiled loop inlines a second copy of the force kernel:
+    about 10 s of a cold start's compilation, for some 0.03 s more per Jacobian here)."""
     n = x.shape[0]
     a_plus = np.empty(n)
     a_minus = np.empty(n)
     wheel = np.empty(2 * N_WHEELS)
     target = v if of_velocity else x
-    # the track's forces too, as a bool rather than the literal True: a literal would make
-    # numba compile a second specialisation of ``accelerations`` (≈ 550 kB, seconds of a cold start)
-    track = n > 0
-    for j in range(cols.shape[0]):
-        c = cols[j]
+    for j, c in enumerate(cols):
         keep = target[c]
         target[c] = keep + step[j]
-        accelerations(m, x, v, x_ref, speed, 0.0, irr, irr_x0, irr_dx, sc, wheel, a_plus, track)
+        accelerations(m, x, v, x_ref, speed, 0.0, irr, irr_x0, irr_dx, sc, wheel, a_plus, True)
         target[c] = keep - step[j]
-        accelerations(m, x, v, x_ref, speed, 0.0, irr, irr_x0, irr_dx, sc, wheel, a_minus, track)
+        accelerations(m, x, v, x_ref, speed, 0.0, irr, irr_x0, irr_dx, sc, wheel, a_minus, True)
         target[c] = keep
-        for i in range(n):
-            out[i, j] = (a_plus[i] - a_minus[i]) / (2.0 * step[j] * m.inv_mass[i])
+        out[:, j] = (a_plus - a_minus) / (2.0 * step[j] * m.inv_mass)
 
 
 def forces_n(assembled: AssembledModel, sc, x, v, x_ref, speed, irr, irr_x0, irr_dx):
