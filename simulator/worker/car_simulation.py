@@ -116,6 +116,7 @@ class CarSimulation:
         self.builds = 0
         self.speed_m_s = 0.0  # of the current model, at the end of its last window
         self.widths_m: dict[str, float] = {}  # its defects present, by axlebox name
+        self.ready_for: int | None = None  # index of the window the model stands at the start of
 
     def widths_at(self, t_s: float) -> dict[str, float]:
         """Width (m, quantised to ``WIDTH_STEP_M``) of each defect present at run time ``t_s``,
@@ -135,7 +136,11 @@ class CarSimulation:
 
     def prepare(self, planned: PlannedWindow) -> Simulation:
         """The model at the start of the window ``planned``: built afresh and settled if the
-        speed changed, else the running one with its defects at their widths then."""
+        speed changed, else the running one with its defects at their widths then. A model
+        already prepared for ``planned`` (the first one, built holding the kernel lock) is
+        used as it is, not built again."""
+        if self.simulation is not None and self.ready_for == planned.index:
+            return self.simulation
         widths = self.widths_at(planned.t0_s)
         if self.simulation is None or self.needs_new_model(planned):
             scenario = scenario_for(
@@ -152,12 +157,14 @@ class CarSimulation:
                     defect = raceway_defect(self.defects[name], width)
                     self.simulation.set_defects(name, (defect,))
         self.widths_m = widths
+        self.ready_for = planned.index
         return self.simulation
 
     def simulate(self, planned: PlannedWindow) -> tuple[float, dict[str, np.ndarray]]:
         """The window ``planned``: its sample rate (Hz) and the vertical acceleration (m/s²)
         of each axlebox by simulator name."""
         window = self.prepare(planned).advance(self.fleet.sensor.window_s)
+        self.ready_for = None
         signals = {
             name: np.ascontiguousarray(window.accel_vertical[i], dtype=np.float32)
             for i, name in enumerate(window.axlebox_names)

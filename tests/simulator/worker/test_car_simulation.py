@@ -129,9 +129,16 @@ def test_a_defect_grows_on_the_running_model_and_a_speed_change_rebuilds_it() ->
     assert defect.width_m == pytest.approx(0.28e-3)
 
 
-def test_a_window_prepared_beforehand_is_the_window_simulated_at_once() -> None:
+@pytest.mark.parametrize(
+    "planned",
+    [PlannedWindow(9, 90.0, 83.3), PlannedWindow(3, 30.0, 15.0, ((0.25, 15.2),))],
+    ids=["cruising", "accelerating"],
+)
+def test_a_window_prepared_beforehand_is_the_window_simulated_at_once(
+    planned: PlannedWindow,
+) -> None:
+    # an accelerating window always needs a new model, but not a second one
     fleet = dataclasses.replace(FLEET, sensor=dataclasses.replace(FLEET.sensor, window_s=0.25))
-    planned = PlannedWindow(9, 90.0, 83.3)
     prepared = CarSimulation(fleet, TRAIN, 1)
     model = prepared.prepare(planned)  # what a simulation process does holding the lock
     assert prepared.prepare(planned) is model and prepared.builds == 1
