@@ -9,7 +9,8 @@ never losing one. One module per concept:
 - ``assets``: backend ids of the simulated axleboxes and the registration bodies.
 - ``car_simulation``: one car of a train driven through its planned windows.
 - ``production``: the simulation processes filling the on-disk queues.
-- ``kernel_lock``: one process at a time loads the kernels, so a cold start compiles once.
+- ``kernel_lock``: the processes compile the kernels together, each once, two at a time.
+- ``kernel_tasks``: the kernels as compile tasks, with example arguments of their types.
 - ``disk_queue``: the bounded, crash-safe FIFO of windows on disk.
 - ``delivery``: the HTTP client (binary windows, retries with backoff, idempotent re-sends).
 - ``sender``: delivery of one car's queue, paced, with the two-step stop.

@@ -5,9 +5,9 @@ for all of them and writes each axlebox window to its car's queue. It runs ahead
 run clock (up to ``lookahead_s`` in real time, without limit in ``--fast``) and waits
 while a queue is full, so a slow backend slows the simulation instead of losing windows.
 Counters, "done" flags and the stop flag are lock-free shared memory (each counter has a
-single writer), so a process terminated at any point cannot leave a lock held. Each
-process builds its first model holding the kernel lock (``kernel_lock``): on an empty
-kernel cache the first process compiles the kernels and the others load them.
+single writer), so a process terminated at any point cannot leave a lock held. On an
+empty kernel cache the processes first compile the kernels together, each its share
+(``kernel_lock``), then each builds its first model holding the kernel lock.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from typing import TYPE_CHECKING, Any
 from simulator.worker.assets import backend_axlebox_id
 from simulator.worker.disk_queue import DiskQueue, QueueFull, SensorWindow
 from simulator.worker.fleet import KMH_PER_M_S, Fleet
-from simulator.worker.kernel_lock import kernels_one_at_a_time
+from simulator.worker.kernel_lock import compile_together, kernels_one_at_a_time
 from simulator.worker.pacing import RunClock, wait_until
 from simulator.worker.run_state import car_next_index, save_car_progress, window_uuid
 from simulator.worker.schedule import planned_windows
@@ -141,15 +141,19 @@ def build_first_model(
     resume: dict[int, int],
     stop: threading.Event,
 ) -> bool:
-    """Build the model of the process's first car for its first window, holding the kernel
-    lock (the first process compiles the kernels, the others load them); False if stopped
-    while waiting for the lock."""
+    """Compile the kernels together with the other processes (``kernel_lock``), then build
+    the model of the process's first car for its first window holding the kernel lock;
+    False if stopped while waiting."""
     if not plan.units:
         return True
     unit = plan.units[0]
     first = next(iter(planned_windows(plan.fleet, resume[unit.index])), None)
     if first is None:
         return True
+    from simulator.worker.kernel_tasks import kernel_tasks
+
+    if not compile_together(kernel_tasks(), stop):
+        return False
     with kernels_one_at_a_time(stop) as holding:
         if holding:
             simulations[unit.index].prepare(first)

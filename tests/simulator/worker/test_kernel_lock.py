@@ -1,5 +1,6 @@
 """The kernel lock: one holder at a time, a waiter gets it when the holder is done, a stop
-ends the wait; each simulation process builds its first model holding it."""
+ends the wait; each simulation process builds its first model holding it. Compiling
+together: each task once, after the tasks it calls, two at a time."""
 
 from __future__ import annotations
 
@@ -7,7 +8,14 @@ import threading
 import time
 from pathlib import Path
 
-from simulator.worker.kernel_lock import LOCK_FILE, kernels_one_at_a_time
+from simulator.worker.kernel_lock import (
+    LOCK_FILE,
+    compile_together,
+    held,
+    kernels_one_at_a_time,
+    task_lock,
+)
+from simulator.worker.kernel_tasks import KernelTask
 
 
 def test_one_holder_at_a_time_and_the_waiter_follows(tmp_path: Path) -> None:
@@ -59,3 +67,71 @@ def test_a_cache_directory_it_cannot_write_holds_nobody_up(tmp_path: Path) -> No
     blocked.write_text("not a directory")
     with kernels_one_at_a_time(threading.Event(), blocked / "kernels") as holding:
         assert holding
+
+
+class FakeKernel:
+    """A kernel like numba's: compiled once (logged), then loaded from the shared cache."""
+
+    def __init__(self, name: str, log: list[tuple[str, str]], started: dict[str, threading.Event]):
+        self.name, self.log, self.started = name, log, started
+
+    def compile(self, signature: tuple[object, ...]) -> None:
+        if ("end", self.name) in self.log:
+            return  # cached by the other process
+        self.log.append(("start", self.name))
+        self.started[self.name].set()
+        if self.name == "a":  # ends only once the other process has started on "b"
+            assert self.started["b"].wait(10)
+        self.log.append(("end", self.name))
+
+
+def fake_tasks(log: list[tuple[str, str]], started: dict[str, threading.Event]) -> list[KernelTask]:
+    parts = [KernelTask(name, FakeKernel(name, log, started), ()) for name in ("a", "b", "c")]
+    whole = KernelTask("whole", FakeKernel("whole", log, started), (), after=("a", "b", "c"))
+    return [*parts, whole]
+
+
+def test_processes_compiling_together_compile_each_kernel_once_after_its_callees(
+    tmp_path: Path,
+) -> None:
+    log: list[tuple[str, str]] = []
+    started = {name: threading.Event() for name in ("a", "b", "c", "whole")}
+    results: list[bool] = []
+    # each thread opens the lock files itself, so the flocks exclude each other like processes;
+    # "a" waits for "b" to start: compiled one after the other, this would fail
+    threads = [
+        threading.Thread(
+            target=lambda: results.append(
+                compile_together(fake_tasks(log, started), threading.Event(), tmp_path)
+            )
+        )
+        for _ in range(2)
+    ]
+    for thread in threads:
+        thread.start()
+    for thread in threads:
+        thread.join(30)
+    assert results == [True, True]
+    assert sorted(name for event, name in log if event == "start") == ["a", "b", "c", "whole"]
+    assert log.index(("start", "whole")) > max(log.index(("end", n)) for n in "abc")
+
+
+def test_a_stop_ends_the_wait_for_a_task_another_process_compiles(tmp_path: Path) -> None:
+    log: list[tuple[str, str]] = []
+    tasks = fake_tasks(log, {name: threading.Event() for name in ("a", "b", "c", "whole")})
+    held_a, release = threading.Event(), threading.Event()
+
+    def holder() -> None:
+        with held(task_lock(tasks[0]), threading.Event(), wait=False, directory=tmp_path):
+            held_a.set()
+            release.wait(10)
+
+    thread = threading.Thread(target=holder)
+    thread.start()
+    assert held_a.wait(10)
+    stop = threading.Event()
+    threading.Timer(0.5, stop.set).start()
+    assert not compile_together(tasks, stop, tmp_path)  # "whole" waits for "a"
+    assert ("start", "whole") not in log and ("start", "a") not in log
+    release.set()
+    thread.join()
