@@ -218,19 +218,27 @@ def wait_for(
     return False
 
 
-def answers(url: str) -> bool:
+def answers(client: httpx.Client, url: str) -> bool:
     try:
-        return httpx.get(url, timeout=2.0).status_code == 200
+        return client.get(url, timeout=2.0).status_code == 200
     except httpx.HTTPError:
         return False
 
 
 def serving(
-    child: Child, url: str, stop: threading.Event, meanwhile: Callable[[], None] | None = None
+    client: httpx.Client,
+    child: Child,
+    url: str,
+    stop: threading.Event,
+    meanwhile: Callable[[], None] | None = None,
 ) -> bool:
     """Wait until ``url`` answers 200; False if ``child`` ends, the wait times out or stops."""
-    wait_for(lambda: answers(url) or not child.running(), READY_TIMEOUT_S, stop, meanwhile)
-    return child.running() and answers(url)
+
+    def up_or_ended() -> bool:
+        return answers(client, url) or not child.running()
+
+    wait_for(up_or_ended, READY_TIMEOUT_S, stop, meanwhile)
+    return child.running() and answers(client, url)
 
 
 def backend_args(port: int) -> list[str]:
@@ -262,10 +270,10 @@ def join_the_run(queue: Path, fleet_name: str, now_s: float | None = None) -> fl
     return epoch
 
 
-def fleet_summary(backend_url: str, read_key: str) -> dict[str, Any] | None:
+def fleet_summary(client: httpx.Client, backend_url: str, read_key: str) -> dict[str, Any] | None:
     """``GET /api/v1/fleet/summary``, or None if the backend cannot say."""
     try:
-        response = httpx.get(
+        response = client.get(
             f"{backend_url}/api/v1/fleet/summary", headers={"X-API-Key": read_key}, timeout=5.0
         )
     except httpx.HTTPError:
@@ -303,10 +311,15 @@ def worker_counts(log: Path) -> tuple[int, int] | None:
 
 class Monitor:
     """What the terminal shows while the demo runs: the first new diagnosis (``before``: the
-    latest windows of earlier runs) and a progress line whenever it changes."""
+    latest windows of earlier runs) and a progress line whenever it changes. It asks the
+    backend through one ``client`` (a new httpx client costs 35 ms of CPU, and the first
+    diagnosis is looked for every ``POLL_S``, beside the kernels' compile)."""
 
-    def __init__(self, backend_url: str, read_key: str, log: Path, started: float) -> None:
-        self.backend_url, self.read_key, self.log, self.started = (
+    def __init__(
+        self, client: httpx.Client, backend_url: str, read_key: str, log: Path, started: float
+    ) -> None:
+        self.client, self.backend_url, self.read_key, self.log, self.started = (
+            client,
             backend_url,
             read_key,
             log,
@@ -322,7 +335,7 @@ class Monitor:
         now = time.monotonic()
         if self.before is not None and self.first_seen and now < self.next_progress:
             return
-        summary = fleet_summary(self.backend_url, self.read_key)
+        summary = fleet_summary(self.client, self.backend_url, self.read_key)
         if summary is None:
             return
         latest = latest_windows(summary)
@@ -377,7 +390,8 @@ def run(args: argparse.Namespace, settings: Settings) -> int:
 
     previous = {s: signal.signal(s, on_signal) for s in (signal.SIGINT, signal.SIGTERM)}
     children: list[Child] = []
-    monitor = Monitor(backend_url, keys["read"], paths.log, started)
+    client = httpx.Client()
+    monitor = Monitor(client, backend_url, keys["read"], paths.log, started)
     try:
         backend = Child("backend", axlewatch_command(*backend_args(args.port)), env, paths.log)
         children.append(backend)
@@ -393,19 +407,20 @@ def run(args: argparse.Namespace, settings: Settings) -> int:
             yields=True,
         )
         children.append(dashboard)
-        if not serving(backend, f"{backend_url}/readyz", stop):
+        if not serving(client, backend, f"{backend_url}/readyz", stop):
             if stop.is_set():
                 return 130
             log.error("the backend did not become ready at %s (see %s)", backend_url, paths.log)
             return 1
         monitor.poll()
-        dashboard_up = serving(dashboard, dashboard_url, stop, monitor.poll)
+        dashboard_up = serving(client, dashboard, dashboard_url, stop, monitor.poll)
         print_banner(backend_url, dashboard_url if dashboard_up else None, keys, paths)
         if not dashboard_up and not stop.is_set():
             log.warning("the dashboard is not running (exit code %s)", dashboard.process.poll())
             children.remove(dashboard)
         return supervise(children, monitor, stop)
     finally:
+        client.close()
         stop_children(children)
         for number, handler in previous.items():
             signal.signal(number, handler)
