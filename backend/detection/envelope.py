@@ -21,6 +21,7 @@ forward FFT of the window serves every step:
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -50,16 +51,38 @@ def whiten(spectrum: np.ndarray, k1: int, k2: int) -> np.ndarray:
     part = out[k1:k2]
     part[...] = spectrum[k1:k2]
     scale = np.abs(part)
-    cumulative = np.zeros(scale.size + 1)
-    np.cumsum(scale, out=cumulative[1:])
-    index = np.arange(scale.size)
-    low = np.maximum(index - WHITEN_SPAN // 2, 0)
-    high = np.minimum(index + WHITEN_SPAN // 2 + 1, scale.size)
-    level = (cumulative[high] - cumulative[low]) / (high - low)
+    level = _running_sum(scale)
+    level /= _span_counts(scale.size)
     np.maximum(scale, level.astype(np.float32), out=scale)
     np.divide(1.0, scale, out=scale, where=scale > 0)
     part *= scale
     return out
+
+
+def _running_sum(values: np.ndarray) -> np.ndarray:
+    """The sums of ``values`` over the ``WHITEN_SPAN`` + 1 bins around each (fewer at the
+    ends), in double precision, as differences of the cumulative sum c (c[0] = 0): the
+    cumulative sum is written padded with half a span of c[0] before and of c[-1] after,
+    so every difference is one of two shifted slices."""
+    half = WHITEN_SPAN // 2
+    size = values.size
+    padded = np.empty(size + 2 * half + 1)
+    padded[: half + 1] = 0.0
+    np.cumsum(values, out=padded[half + 1 : half + 1 + size])
+    padded[half + 1 + size :] = padded[half + size]
+    return padded[2 * half + 1 :] - padded[:size]
+
+
+@functools.lru_cache(maxsize=32)
+def _span_counts(size: int) -> np.ndarray:
+    """How many bins the running sum of ``_running_sum`` adds for each of ``size`` bins
+    (``WHITEN_SPAN`` + 1, fewer within half a span of the ends), as floats (read-only)."""
+    index = np.arange(size)
+    low = np.maximum(index - WHITEN_SPAN // 2, 0)
+    high = np.minimum(index + WHITEN_SPAN // 2 + 1, size)
+    counts = (high - low).astype(float)
+    counts.flags.writeable = False
+    return counts
 
 
 def band_bins(band_hz: tuple[float, float], n_samples: int, fs: float) -> tuple[int, int]:
@@ -79,12 +102,26 @@ def band_pass(spectrum: np.ndarray, k1: int, k2: int, n_samples: int) -> np.ndar
     return sfft.irfft(masked, n_samples, overwrite_x=True)
 
 
-def _squared_magnitude(z: np.ndarray) -> np.ndarray:
-    """re^2 + im^2 of the complex64 array ``z`` (its last axis contiguous), as float32:
-    the squares taken in place on ``z`` (it is overwritten), then one sum of each pair."""
-    parts = z.view(np.float32)
+def squared_magnitude(z: np.ndarray, out: np.ndarray | None = None) -> np.ndarray:
+    """re^2 + im^2 of the complex array ``z`` (its last axis contiguous), in its precision
+    (into ``out`` if given): the squares taken in place on ``z`` (it is overwritten), then
+    one sum of each pair."""
+    parts = z.view(z.real.dtype)
     np.multiply(parts, parts, out=parts)
-    return np.add(parts[..., 0::2], parts[..., 1::2])
+    return np.add(parts[..., 0::2], parts[..., 1::2], out=out)
+
+
+SIMD_ROWS = 4  # complex64 transforms pocketfft computes side by side (SSE: 4 floats)
+
+
+def simd_rows(count: int, min_remainder: int) -> int:
+    """The rows of a batched single-precision FFT of ``count`` transforms: padded to a
+    multiple of ``SIMD_ROWS`` when at least ``min_remainder`` are left over. pocketfft
+    transforms ``SIMD_ROWS`` rows at once in its vector path and each row left over alone,
+    at about the cost of four (measured: 4 rows of 3 234 points take 99 us, 3 rows 220 us);
+    every row gets the same result either way (the same operations, lane by lane)."""
+    remainder = count % SIMD_ROWS
+    return count + (SIMD_ROWS - remainder) % SIMD_ROWS if remainder >= min_remainder else count
 
 
 @dataclass(frozen=True)
@@ -114,8 +151,8 @@ def squared_envelope_spectra(
 
     |z|^2 has spectral support |alpha| < W (W = k2 - k1 bins); sampling it at M >= W + A
     points per window leaves alpha <= A free of aliases, so M = W + A + 1 (rounded up to a
-    fast FFT length) with A = min(W, top_hz * T) suffices. Bands of equal width share one
-    batched FFT.
+    fast FFT length) with A = min(W, top_hz * T) suffices. Bands of equal M share one
+    batched FFT (padded with zero rows, ``simd_rows``).
 
     ``gate``: impulse gating, |z|^2 clipped at ``gate`` times its median (of every
     ``GATE_STRIDE``-th sample) before its spectrum, a Huber-type clipping (P. J. Huber,
@@ -133,23 +170,28 @@ def squared_envelope_spectra(
     lengths = np.zeros(len(bands), dtype=int)
     dc = np.zeros(len(bands))
     widths = [k2 - k1 for k1, k2 in bands]
-    for width in sorted(set(widths)):
-        rows = [b for b, w in enumerate(widths) if w == width]
-        top = min(width, size - 1)
-        m = sfft.next_fast_len(width + top + 1)
-        shifted = np.zeros((len(rows), m), dtype=np.complex64)
+    tops = [min(width, size - 1) for width in widths]
+    lengths_m = [sfft.next_fast_len(w + t + 1) for w, t in zip(widths, tops, strict=True)]
+    for m in sorted(set(lengths_m)):
+        rows = [b for b, length in enumerate(lengths_m) if length == m]
+        count = len(rows)
+        shifted = np.zeros((simd_rows(count, 2), m), dtype=np.complex64)
         for r, b in enumerate(rows):
-            shifted[r, :width] = spectrum[bands[b][0] : bands[b][1]]
+            shifted[r, : widths[b]] = spectrum[bands[b][0] : bands[b][1]]
         z = sfft.ifft(shifted, axis=1, overwrite_x=True)
-        squared = _squared_magnitude(z)
+        squared = np.zeros((shifted.shape[0], m), dtype=np.float32)  # the padding rows 0
+        band_squared = squared_magnitude(z[:count], out=squared[:count])
         if gate is not None:
-            level = median(squared[:, ::GATE_STRIDE], axis=1) * gate
-            np.minimum(squared, level[:, None], out=squared)
-        mean = squared.sum(axis=1) / m  # pairwise sum: float32 is ample
-        squared -= mean[:, None]
-        ses = sfft.rfft(squared, axis=1, overwrite_x=True)[:, : top + 1]
-        power[rows, : top + 1] = _squared_magnitude(ses)
-        lengths[rows] = top + 1
+            level = median(band_squared[:, ::GATE_STRIDE], axis=1) * gate
+            np.minimum(band_squared, level[:, None], out=band_squared)
+        mean = band_squared.sum(axis=1) / m  # pairwise sum: float32 is ample
+        band_squared -= mean[:, None]
+        top = max(tops[b] for b in rows)
+        ses = sfft.rfft(squared, axis=1, overwrite_x=True)[:count, : top + 1]
+        ses_power = squared_magnitude(ses)
+        for r, b in enumerate(rows):
+            power[b, : tops[b] + 1] = ses_power[r, : tops[b] + 1]
+            lengths[b] = tops[b] + 1
         dc[rows] = mean.astype(float) * m
     return EnvelopeSpectra(
         frequency_hz=np.arange(size) / duration_s, power=power, lengths=lengths, dc=dc
