@@ -73,7 +73,7 @@ def _running_sum(values: np.ndarray) -> np.ndarray:
     return padded[2 * half + 1 :] - padded[:size]
 
 
-@functools.lru_cache(maxsize=32)
+@functools.lru_cache(maxsize=8)  # at most 8 x 100 kB (12 800 bins)
 def _span_counts(size: int) -> np.ndarray:
     """How many bins the running sum of ``_running_sum`` adds for each of ``size`` bins
     (``WHITEN_SPAN`` + 1, fewer within half a span of the ends), as floats (read-only)."""
