@@ -19,7 +19,11 @@ old and new are measured under the same load of a shared machine. The service's 
 glibc's malloc tunables (``GLIBC_TUNABLES`` in the Dockerfile: without them the automatic
 path's temporaries are mapped and unmapped every call, page faults counted as process
 time); run with the same variable exported to measure that configuration (it is passed on
-to the subprocesses of ``--compare``); the first line says whether it is set.
+to the subprocesses of ``--compare``); the first line says whether it is set, and the
+last the minor page faults per call of ``diagnose`` (``getrusage``: each costs microseconds
+on a virtual machine; 0 when the heap keeps the temporaries). ``--rounds K`` repeats the
+alternation of ``--compare`` K times (default 2): on a shared machine the figures of one
+process vary by several per cent.
 """
 
 from __future__ import annotations
@@ -33,6 +37,7 @@ import argparse
 import functools
 import itertools
 import math
+import resource
 import subprocess
 import sys
 import tempfile
@@ -130,6 +135,15 @@ def recorded_envelope_call(run: Callable[[], object]) -> tuple:
     return args
 
 
+def page_faults(run: Callable[[], object], calls: int) -> float:
+    """Minor page faults per call of ``run`` (warm: after one call)."""
+    run()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_minflt
+    for _ in range(calls):
+        run()
+    return (resource.getrusage(resource.RUSAGE_SELF).ru_minflt - before) / calls
+
+
 def main() -> None:
     bearing = get_bearing("axlebox-trb-130x240")
     shaft = shaft_rate_hz(300.0, 0.46)
@@ -210,10 +224,16 @@ def main() -> None:
         reduced, full = times[f"ses_{name}"] / t_fft, times[f"ses_{name}_full"] / t_fft
         label = f"SES of the {name} path's {len(bands)} band(s):"
         print(f"{label:34} reduced rate {reduced:5.2f} x, full rate {full:5.2f} x")
+    fixed_faults, auto_faults = (
+        page_faults(functools.partial(diagnose, x, FS, shaft, bearing, config), 10)
+        for config in (fixed, auto)
+    )
+    print(f"minor page faults per call: fixed {fixed_faults:.0f}, automatic {auto_faults:.0f}")
 
 
-def compare(revision: str) -> None:
-    """This bench for git ``revision``'s detector and for this one, alternating."""
+def compare(revision: str, rounds: int) -> None:
+    """This bench for git ``revision``'s detector and for this one, alternating, ``rounds``
+    times."""
     with tempfile.TemporaryDirectory() as tmp:
         archive = subprocess.run(
             ["git", "-C", str(ROOT), "archive", revision, "backend", "tests"],
@@ -221,7 +241,7 @@ def compare(revision: str) -> None:
             capture_output=True,
         ).stdout
         subprocess.run(["tar", "-x", "-C", tmp], input=archive, check=True)
-        for round_ in (1, 2):
+        for round_ in range(1, rounds + 1):
             for label, root in ((f"{revision} (old)", tmp), ("this tree (new)", str(ROOT))):
                 env = dict(os.environ, AXLEWATCH_BENCH_ROOT=root)
                 out = subprocess.run(
@@ -233,8 +253,9 @@ def compare(revision: str) -> None:
 if __name__ == "__main__":
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--compare", metavar="REF", help="also measure git revision REF")
+    parser.add_argument("--rounds", type=int, default=2, help="alternations of --compare")
     args = parser.parse_args()
     if args.compare:
-        compare(args.compare)
+        compare(args.compare, args.rounds)
     else:
         main()
