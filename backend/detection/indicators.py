@@ -426,9 +426,13 @@ class CombLayout:
     (``free_references``); ``shaft`` the index of the shaft family.
     ``multiplicity`` (F) bounds the number of combs of a family that one SES line can enter:
     line j moves by m_j bins from one comb to the next and is read at its two nearest bins,
-    so it falls on a given bin in at most 2 / m_j + 1 combs; summed over the family's lines.
-    The series rule needs no more correction than that: with its strongest line left out, a
-    comb built on one strong line of another origin is noise in its other lines.
+    so it falls on a given bin in at most 2 / m_j + 1 combs; summed over the family's lines
+    (a bin is reached only by the lines whose scan range covers it, so the sum also bounds
+    lines read over 2 h bins: ``test_statistics.py``), and at most the number of combs
+    times the series each has (4 for a family with sidebands: its pairs, its harmonics at
+    a known shaft rate, either side). The series rule needs no more correction than that:
+    with its strongest line left out, a comb built on one strong line of another origin is
+    noise in its other lines.
     """
 
     families: tuple[LineFamily, ...]
@@ -494,9 +498,10 @@ def comb_layout(
     # all its lines
     pairs = table.pair_family[table.family]
     in_series = np.where(pairs, 3.0 * (table.sideband > 0) + 1.0, 1.0)
+    series_tests = np.where(table.pair_family, 4.0, 1.0)
     multiplicity = np.minimum(
         np.bincount(table.family, per_line * in_series, minlength=len(families)),
-        relative.size,
+        relative.size * series_tests,
     )
     references = widest[table.family].astype(float)
     layout = CombLayout(
@@ -1000,7 +1005,9 @@ def evaluate(
     plain = np.broadcast_to(bands.valid_pairs[:, None, :], shape)
     plain_fisher = np.where(plain, evidence.log_p, 0.0) @ t.fisher_weights
     f = len(competitors)
-    multiplicity = np.minimum(layout.multiplicity[None, :], n_combs[:, None])
+    multiplicity = np.broadcast_to(
+        layout.multiplicity[None, :], (n_bands, layout.multiplicity.size)
+    )
     bound = decision_bound(plain_fisher, n_combs, f) if n_bands > 1 else None
     first = int(np.argmin(bound)) if bound is not None else 0
     if bound is None or bound[first] >= PRUNING_BOUND:

@@ -5,7 +5,7 @@ jitter) with the railway bearing's orders as the issue states them (BPFO 9.9, BP
 shaft orders), plus what a railway axlebox meets in service: random ringing impacts (rail
 joints, welds), a wheel flat (one impact per wheel revolution) and a polygonal wheel (lines
 at integer wheel orders). Run as a module for the figures of docs/detection.md:
-``.venv/bin/python -m tests.backend.detection.railway``.
+``.venv/bin/python -m tests.backend.detection.railway [--fresh] [--explain] [key=value ...]``.
 """
 
 from __future__ import annotations
@@ -153,12 +153,58 @@ def service_window(
     return x
 
 
-def _figures(fresh: bool = False, **settings: Any) -> None:  # pragma: no cover - docs tables
+def explain(d: Any, fault: str, order: float) -> str:
+    """One line saying why the diagnosis ``d`` of a window with a ``fault`` ("outer" or
+    "inner") of ``order`` shaft orders is or is not the right alarm: status, the chosen band
+    (and how it was chosen), the race's best comb (f'/f_d), -log10 p of every tested line
+    (``S``: shared, left out), score / threshold, series score / series threshold, margin,
+    and the rule that rejected it: ``wrong race``, ``unknown`` (its reason), ``fisher`` (the
+    comb's score at or below its threshold), ``series`` (the comb without its strongest
+    line at or below its own), both, or ``other race``. ``shaft refs``: the chosen band's
+    SES shows the shaft comb (race lines on shaft harmonics are then measured against it);
+    ``whole order``: the order is an integer, where the wheel-order test
+    (``wheel.wheel_order_combs``) cannot act (the race comb and the comb of integer orders
+    have the same rate)."""
+    name = "bpfo" if fault == "outer" else "bpfi"
+    ind = d.indicators[name]
+    lines = " ".join(
+        f"h{p.harmonic}{p.sideband:+d}:{-np.log10(max(p.p_value, 1e-300)):.1f}"
+        + ("S" if p.shared else "")
+        for p in ind.peaks
+    )
+    if d.status == "alarm" and d.fault == fault:
+        verdict = "right"
+    elif d.fault not in ("none", fault):
+        verdict = "wrong race"
+    elif d.status == "unknown":
+        verdict = f"unknown ({d.unknown_reason})"
+    else:
+        tests = (
+            ("fisher", ind.score, ind.threshold),
+            ("series", ind.series_score, ind.series_threshold),
+        )
+        verdict = " and ".join(r for r, score, limit in tests if score <= limit) or "other race"
+    flags = ["shaft refs"] if d.shaft_source == "shaft lines" else []
+    flags += ["whole order"] if float(order).is_integer() else []
+    return (
+        f"{d.status} {d.fault}: band {d.band_hz[0]:.0f}-{d.band_hz[1]:.0f} Hz ({d.band_source}),"
+        f" f'/f_d {ind.fundamental_hz / ind.frequency_hz:.4f}, {lines},"
+        f" score {ind.score:.1f}/{ind.threshold:.1f}, series {ind.series_score:.1f}/"
+        f"{ind.series_threshold:.1f}, margin {ind.margin:.2f}: {verdict}"
+        + (f" [{', '.join(flags)}]" if flags else "")
+    )
+
+
+def _figures(  # pragma: no cover - docs tables
+    fresh: bool = False, why: bool = False, **settings: Any
+) -> None:
     """Detection rates under speed error, over fault orders, with impacts and speed ramps,
     and the alarms of one amplitude-modulated line (seeds fixed: reproducible; ``fresh``:
     the speed and order tables on a second seed set, ``--fresh`` on the command line), the
     speed and order tables under ``DetectionConfig(**settings)`` (``key=value`` on the
-    command line, e.g. ``kurtogram_bands=10``), with the windows that named the wrong race."""
+    command line, e.g. ``kurtogram_bands=10``), with the windows that named the wrong race;
+    ``why`` (``--explain``): every window of the order table that is not the right alarm,
+    with ``explain``'s reason."""
     from backend.detection import DetectionConfig, diagnose
 
     speed_seed, order_seed = (300_000, 17_000) if fresh else (100_000, 7000)
@@ -200,21 +246,15 @@ def _figures(fresh: bool = False, **settings: Any) -> None:  # pragma: no cover 
                 if fault == "outer"
                 else FaultOrders(0.818 * k, k, 0.45, 2.0)
             )
-            row.append(
-                sum(
-                    right(
-                        diagnose(
-                            railway_window(fault, seed=order_seed + s, order=k),
-                            FS,
-                            SHAFT_HZ,
-                            o,
-                            config,
-                        ),
-                        fault,
-                    )
-                    for s in range(10)
+            hits = 0
+            for s in range(10):
+                d = diagnose(
+                    railway_window(fault, seed=order_seed + s, order=k), FS, SHAFT_HZ, o, config
                 )
-            )
+                hits += right(d, fault)
+                if why and not (d.status == "alarm" and d.fault == fault):
+                    print(f"  {fault} order {k} seed {order_seed + s}: {explain(d, fault, k)}")
+            row.append(hits)
         print(fault, row, sum(row))
     print("windows naming the wrong race:", wrong)
     if fresh:
@@ -288,4 +328,8 @@ if __name__ == "__main__":  # pragma: no cover
     import sys
 
     pairs = [a.split("=", 1) for a in sys.argv[1:] if "=" in a]
-    _figures(fresh="--fresh" in sys.argv[1:], **{k: ast.literal_eval(v) for k, v in pairs})
+    _figures(
+        fresh="--fresh" in sys.argv[1:],
+        why="--explain" in sys.argv[1:],
+        **{k: ast.literal_eval(v) for k, v in pairs},
+    )

@@ -8,8 +8,10 @@ import numpy as np
 import pytest
 from scipy import stats
 
-from backend.detection import DetectionError, diagnose, get_bearing, shaft_rate_hz
+from backend.detection import DetectionError, FaultOrders, diagnose, get_bearing, shaft_rate_hz
+from backend.detection.diagnosis import _families
 from backend.detection.indicators import (
+    comb_layout,
     comb_log_p,
     line_log_p,
     log_chi2_sf_even,
@@ -66,3 +68,32 @@ def test_window_whose_sum_overflows_is_refused() -> None:
     x = np.full(25_600, 1e308)
     with pytest.raises(DetectionError, match="overflows double precision"):
         diagnose(x, 25_600.0, shaft_rate_hz(300.0, 0.46), bearing)
+
+
+@pytest.mark.parametrize("shaft_hz", [10.0, 28.8])
+@pytest.mark.parametrize("order", [2.0, 2.5, 3.0, 6.0, 9.9, 12.1, 15.0])
+@pytest.mark.parametrize("fault", ["outer", "inner"])
+def test_the_series_multiplicity_bounds_the_combs_one_line_enters(
+    shaft_hz: float, order: float, fault: str
+) -> None:
+    """The series threshold is corrected for the combs one SES line of another origin can
+    enter (``CombLayout.multiplicity``): for a line over one or two bins, anywhere, the
+    combs whose line windows (2h bins for harmonic h) read it, each counted for the series
+    it enters (4 for an inner-race sideband above the carrier: the pairs, the harmonics and
+    either side), must not exceed it; with few combs (low speed, low order) the inner race's
+    four series per comb count (the bound was the comb count alone until session 9)."""
+    other = 1.222 * order if fault == "outer" else 0.818 * order
+    orders = FaultOrders(order, other, 0.45, 2.0)
+    if fault == "inner":
+        orders = FaultOrders(other, order, 0.45, 2.0)
+    layout = comb_layout(_families(orders, shaft_hz, 3), shaft_hz, 1.0, 0.02, 0.08, 2600)
+    t = layout.table
+    bins = np.arange(1, 2500)
+    for f in (0, 1):
+        cols = np.flatnonzero(t.family == f)
+        pairs = t.pair_family[t.family[cols]]
+        weight = np.where(pairs, 3.0 * (t.sideband[cols] > 0) + 1.0, 1.0)
+        first = layout.start[:, cols, None]
+        reads = (first <= bins + 1) & (bins < first + layout.width[cols, None])  # b or b + 1
+        entered = (reads * weight[None, :, None]).sum(axis=(0, 1)).max()
+        assert entered <= layout.multiplicity[f]
