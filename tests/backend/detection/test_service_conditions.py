@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from backend.detection import DetectionConfig, DetectionError, FaultOrders, diagnose
-from tests.backend.detection.railway import FS, ORDERS, SHAFT_HZ, railway_window
+from tests.backend.detection.railway import FS, ORDERS, SHAFT_HZ, explain, railway_window
 
 SPEED_ERRORS = (-0.08, -0.05, -0.02, -0.01, 0.0, 0.01, 0.02, 0.05, 0.08)
 NAME = {"outer": "bpfo", "inner": "bpfi"}
@@ -279,3 +279,25 @@ def test_fault_and_confidence_mean_one_thing() -> None:
         if d.status == "alarm":
             assert d.fault in ("outer", "inner")
             assert d.confidence >= 1 - config.false_alarm_probability
+
+
+@pytest.mark.parametrize(("order", "seed"), [(13.0, 7000), (15.0, 17_000), (12.1, 7001)])
+def test_explain_names_the_rule_that_rejected_a_window(order: float, seed: int) -> None:
+    """``railway.explain`` (``--explain``, docs/detection.md 5c) says ``right`` for the
+    right alarm, else the tests (Fisher, series) whose score does not exceed its threshold,
+    and flags a whole order."""
+    o = FaultOrders(order, 1.222 * order, 0.45, 2.0)
+    d = diagnose(railway_window("outer", seed=seed, order=order), FS, SHAFT_HZ, o)
+    ind = d.indicators["bpfo"]
+    failed = [
+        rule
+        for rule, score, limit in (
+            ("fisher", ind.score, ind.threshold),
+            ("series", ind.series_score, ind.series_threshold),
+        )
+        if score <= limit
+    ]
+    verdict = "right" if right_alarm(d, "outer") else " and ".join(failed) or "other race"
+    line = explain(d, "outer", order)
+    assert line.split(": ")[-1].split(" [")[0] == verdict
+    assert line.endswith("[whole order]") == order.is_integer()
