@@ -8,6 +8,9 @@ and slab modal forces; rail pads and CA mortar; wheel–rail contact (each wheel
 and its tread's out-of-roundness at the spin angle, Hertz normal force,
 Kalker/Shen–Hedrick–Elkins creep forces, conical tread with flange). All loops run over
 preallocated arrays; nothing allocates.
+
+The step's kernels (here, in ``integrator`` and the force laws they call) compile without
+numba's reference counting (``step_kernel``): nothing in them may allocate.
 """
 
 from __future__ import annotations
@@ -15,13 +18,13 @@ from __future__ import annotations
 import math
 from collections import namedtuple
 
-import numba
 import numpy as np
 
 from simulator.bearing.tapered_roller import bearing_force
 from simulator.contact.creep import saturated_creep_forces_n
 from simulator.contact.hertz import hertz_normal_force_n
 from simulator.contact.wheel_profile import flange_force_n, rolling_radius_m
+from simulator.step_kernel import step_kernel
 from simulator.track.rail_modes import shapes_at
 from simulator.transmission.coupling import coupling_torque_n_m
 from simulator.transmission.gear_mesh import mesh_deflection_m, mesh_force_n, mesh_loads
@@ -82,7 +85,7 @@ def make_scratch(model) -> Scratch:
     )
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _irregularity(grid, row, x0, dx, x):
     """Catmull–Rom interpolation of grid[row] at x: (value, d/dx)."""
     u = (x - x0) / dx
@@ -105,7 +108,7 @@ def _irregularity(grid, row, x0, dx, x):
     return value, slope
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _vertical_pads(m, x, v, f, bases, support, work, folded, pad):
     """Vertical pad forces of both rails at every fastening, rail r's modes at bases[r]:
     p_rj = Φ_j·(k·q_r + c·q̇_r) − support_jr (support = k·z_s + c·ż_s of the slab below),
@@ -159,7 +162,7 @@ def _vertical_pads(m, x, v, f, bases, support, work, folded, pad):
                 fr[k] -= m.fold_sign[k] * folded[r, u]
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _track_forces(m, x, v, f, sc):
     """Rail and slab modal forces, rail pads, CA mortar and slab lateral supports."""
     n_m = m.n_modes
@@ -263,14 +266,14 @@ def _track_forces(m, x, v, f, sc):
         _sparse_subtract(m.gram_rows, m.gram_cols, m.gram_vals, work, fr)
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def _sparse_subtract(rows, cols, vals, w, out):
     """out −= G·w for the sparse G given as (rows, cols, vals)."""
     for e in range(rows.shape[0]):
         out[rows[e]] -= vals[e] * w[cols[e]]
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _axlebox_forces(m, x, v, f, sc):
     """The 8 axlebox tapered roller bearings (force on the axlebox at the bore, its virtual
     work on the housing modes, reaction on the journal) and the housing modes' own
@@ -336,7 +339,7 @@ def _axlebox_forces(m, x, v, f, sc):
         f[w_yaw] += bj * out[0]
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
     """Running resistance on the carbody and, per wheelset, the traction motor (torque on the
     rotor, reaction on the frame; a braking demand beyond its limit is applied by the axle's
@@ -411,7 +414,7 @@ def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
         f[ws[5]] -= gy * fx
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces, with_track):
     """Wheel–rail contact of the 8 wheels; writes normal and lateral force per wheel. The
     contact forces' modal loads on the rails only ``with_track`` (``accelerations``)."""
@@ -497,7 +500,7 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             wheel_forces[N_WHEELS + 2 * w + side] = fy
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def accelerations(
     m, x, v, x_ref, speed, acc_ref, irr, irr_x0, irr_dx, sc, wheel_forces, out, with_track
 ):
@@ -534,7 +537,7 @@ def accelerations(
         out[i] = f[i] * inv_mass[i]
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def bearing_accelerations(m, x, v, sc, out):
     """out[fast DOF] = M⁻¹·F for the axleboxes and their housing modes (``Model.fast_dof``)
     between the vehicle's steps: the bearings' forces at (x, v) plus ``sc.held``, the

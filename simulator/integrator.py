@@ -41,6 +41,7 @@ import numba
 import numpy as np
 
 from simulator.forces import N_WHEELS, accelerations, bearing_accelerations
+from simulator.step_kernel import step_kernel
 
 # counters: step index, steps since last output, started flags: fast DOF, vehicle, track
 STEP, PHASE, STARTED, VEHICLE_STARTED, TRACK_STARTED = range(5)
@@ -66,7 +67,7 @@ def history_rows(n_taps: int, decimation: int) -> int:
     return n_taps - 1 + BLOCK_SAMPLES * decimation
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def reference_motion(profile_t, profile_v, profile_x, t):
     """(position m, speed m/s, acceleration m/s²) of the reference frame at time t."""
     n = profile_t.shape[0]
@@ -80,7 +81,7 @@ def reference_motion(profile_t, profile_v, profile_x, t):
     return profile_x[i] + profile_v[i] * tau + 0.5 * acc * tau * tau, profile_v[i] + acc * tau, acc
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def record_raw(m, a, acc_ref, wheel_forces, raw):
     """The 40 raw channels: vertical acceleration at the sensor (the box's z plus its housing
     modes, z̈ + Σ φ_s·q̈), axlebox y, x acceleration (x absolute), wheel normal, lateral
@@ -129,7 +130,7 @@ def decimate_block(taps, history, n_samples, decimation, out_channels, first):
     return finite
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _interpolate(idx, x, v, macro_x, macro_v, a, a_prev, tau, started):
     """x, v at idx: Zhai's step of length tau from the group's last macro time (a, a_prev:
     the group's accelerations there and at the one before)."""
@@ -145,7 +146,7 @@ def _interpolate(idx, x, v, macro_x, macro_v, a, a_prev, tau, started):
         v[i] = macro_v[i] + c_va * ai - c_vp * api
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _macro_step(idx, x, v, macro_x, macro_v, a, a_prev, step, started):
     """The group's Zhai step (length ``step``) to its next macro time at idx: x, v and the
     kept macro state; a becomes a_prev (the force evaluation then writes a)."""

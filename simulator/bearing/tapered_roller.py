@@ -27,7 +27,6 @@ from __future__ import annotations
 import math
 from typing import Any
 
-import numba
 import numpy as np
 from llvmlite import ir  # type: ignore[import-untyped]
 from numba import types
@@ -35,6 +34,7 @@ from numba.extending import intrinsic
 
 from simulator.bearing import defects as dcol
 from simulator.bearing.geometry import TaperedRollerBearing, cage_ratio
+from simulator.step_kernel import step_kernel
 
 N_ROWS = 2
 TWO_PI = 2.0 * math.pi
@@ -138,7 +138,7 @@ ROOT9_C4 = 665.0 / 19683.0
 ROOT9_C5 = -4921.0 / 177147.0
 
 
-@numba.njit(cache=True, fastmath=True, inline="always")
+@step_kernel(fastmath=True, inline="always")
 def power_10_9(x):
     """x^(10/9) for finite x > 0, without a library call, so a loop over rollers vectorises.
 
@@ -161,7 +161,7 @@ def power_10_9(x):
     return x * x * (r4 * r4)
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def cage_angle_rad(params: np.ndarray, row: int, shaft_angle_rad: float) -> float:
     """θc = ψ0 + ρ·(θw − S(θw)), S the piecewise-linear slip lag of that row's table."""
     z = int(params[N_ROLLERS])
@@ -178,7 +178,7 @@ def cage_angle_rad(params: np.ndarray, row: int, shaft_angle_rad: float) -> floa
     return params[CAGE_PHASE_ROW0 + row] + params[CAGE_RATIO] * (shaft_angle_rad - lag)
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def _subtract_defect_depths(
     params: np.ndarray,
     defects: np.ndarray,
@@ -215,7 +215,7 @@ def _subtract_defect_depths(
             deflections[row, int(nearest) % z] -= min(defects[i, dcol.DEPTH_M], drop_m)
 
 
-@numba.njit(cache=True, fastmath=True, inline="always")
+@step_kernel(fastmath=True, inline="always")
 def _row_deflections(
     params: np.ndarray,
     defects: np.ndarray,
@@ -246,7 +246,7 @@ def _row_deflections(
     return c0, s0
 
 
-@numba.njit(cache=True, fastmath=True, inline="always")
+@step_kernel(fastmath=True, inline="always")
 def bearing_force(
     params: np.ndarray,
     defects: np.ndarray,
@@ -304,7 +304,7 @@ def bearing_force(
     out_force[2] = fz + params[DAMPING_RADIAL] * rel_vel[2]
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def inner_and_flange_loads(
     outer_load_n: float,
     centrifugal_n: float,

@@ -12,8 +12,9 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
+
+from simulator.step_kernel import step_kernel
 
 # Kalker (1967), ν = 0.25, as tabulated in Kalker's thesis and Garg & Dukkipati (1984);
 # entered by hand — check against the source. Keys: g = a/b for a ≤ b, then a/b = 1/(b/a).
@@ -80,7 +81,7 @@ def kalker_coefficients(a_over_b: float) -> tuple[float, float]:
     return float(np.interp(x, log_ratio, _KALKER_C11)), float(np.interp(x, log_ratio, _KALKER_C22))
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def saturated_creep_forces_n(xi_x, xi_y, f11_n, f22_n, mu_normal_n, out):
     """out[0], out[1] = (Fx, Fy) on the wheel from creepages ξx, ξy (Kalker + SHE)."""
     fx = -f11_n * xi_x

@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import scipy.optimize
 import scipy.special
+
+from simulator.step_kernel import step_kernel
 
 
 def hertz_constant_m_per_n23(wheel_radius_m: float) -> float:
@@ -25,7 +26,7 @@ def hertz_constant_m_per_n23(wheel_radius_m: float) -> float:
     return 4.57e-8 * wheel_radius_m**-0.149
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def hertz_normal_force_n(penetration_m, g_m_per_n23):
     """P = (δ/G)^1.5 for δ > 0, else 0 (loss of contact)."""
     if penetration_m <= 0.0:

@@ -9,16 +9,16 @@ the flange touches the gauge face: a stiff spring −s·k_f·(s·Δy − e) (des
 
 from __future__ import annotations
 
-import numba
+from simulator.step_kernel import step_kernel
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def rolling_radius_m(nominal_radius_m, conicity, side_sign, lateral_offset_m):
     """r = r0 + s·λ·Δy."""
     return nominal_radius_m + side_sign * conicity * lateral_offset_m
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def flange_force_n(side_sign, lateral_offset_m, clearance_m, stiffness_n_m):
     """Lateral force on the wheel from flange contact (0 inside the clearance)."""
     gap = side_sign * lateral_offset_m - clearance_m

@@ -15,10 +15,10 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from simulator.parameters import TrackParameters
+from simulator.step_kernel import step_kernel
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ def mode_shapes(n_harmonics: int, period_m: float, s_m: np.ndarray) -> np.ndarra
     return out
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def shapes_at(s_m, period_m, out):
     """Fill ``out`` (2N+1) with the ring mode values at s by the angle-addition recurrence."""
     theta = 2.0 * math.pi * s_m / period_m

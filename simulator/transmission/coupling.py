@@ -8,8 +8,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from simulator.step_kernel import step_kernel
 
 STIFFNESS, DAMPING = range(2)
 
@@ -31,7 +32,7 @@ def pack_params(coupling: FlexibleCoupling) -> np.ndarray:
     return np.array([coupling.torsion_stiffness_n_m_rad, coupling.torsion_damping_n_m_s_rad])
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def coupling_torque_n_m(
     params: np.ndarray,
     rotor_angle_rad: float,

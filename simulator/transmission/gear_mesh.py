@@ -24,8 +24,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from simulator.step_kernel import step_kernel
 
 (
     GEAR_TEETH,
@@ -155,7 +156,7 @@ def pack_params(pair: HelicalGearPair) -> np.ndarray:
     return np.concatenate([scalars, cos_terms, sin_terms])
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def mesh_stiffness_n_m(params: np.ndarray, gear_angle_rad: float) -> float:
     """k(p), N/m, at the gear's rotation angle (one cos/sin, harmonics by angle addition)."""
     n_harmonics = int(params[N_HARMONICS])
@@ -171,7 +172,7 @@ def mesh_stiffness_n_m(params: np.ndarray, gear_angle_rad: float) -> float:
     return params[MEAN_STIFFNESS] * ratio
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def mesh_deflection_m(
     params: np.ndarray,
     pinion_rotation_rad: float,
@@ -194,7 +195,7 @@ def mesh_deflection_m(
     )
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def mesh_force_n(
     params: np.ndarray, gear_angle_rad: float, deflection_m: float, deflection_rate_m_s: float
 ) -> float:
@@ -211,7 +212,7 @@ def mesh_force_n(
     )
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def mesh_loads(
     params: np.ndarray, normal_force_n: float, out_pinion: np.ndarray, out_gear: np.ndarray
 ) -> None:

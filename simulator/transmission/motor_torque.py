@@ -15,8 +15,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal
 
-import numba
 import numpy as np
+
+from simulator.step_kernel import step_kernel
 
 (
     MODE,
@@ -103,7 +104,7 @@ def pack_resistance(resistance: RunningResistance) -> np.ndarray:
     return np.array([resistance.constant_n, resistance.linear_n_s_m, resistance.quadratic_n_s2_m2])
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def running_resistance_n(coefficients: np.ndarray, speed_m_s: float) -> float:
     """R(v) = a + b·v + c·v², N, opposing the motion (sign of v)."""
     speed = abs(speed_m_s)
@@ -111,7 +112,7 @@ def running_resistance_n(coefficients: np.ndarray, speed_m_s: float) -> float:
     return magnitude if speed_m_s >= 0.0 else -magnitude
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def demanded_torque_n_m(
     params: np.ndarray, feed_forward_n_m: float, rate_error_rad_s: float, integral_rad: float
 ) -> float:
@@ -126,13 +127,13 @@ def demanded_torque_n_m(
     return feed_forward_n_m + params[KP] * rate_error_rad_s + params[KI] * integral_rad
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def motor_limit_n_m(params: np.ndarray, torque_n_m: float) -> float:
     """The demand clipped to ±T_max."""
     return min(max(torque_n_m, -params[MAX_TORQUE]), params[MAX_TORQUE])
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def motor_torque_n_m(params: np.ndarray, rotor_rate_rad_s: float, integral_rad: float) -> float:
     """Air-gap torque on the rotor, N·m, for the rotor rate and the controller's integral state
     (fixed set speed and its feed-forward)."""
@@ -144,7 +145,7 @@ def motor_torque_n_m(params: np.ndarray, rotor_rate_rad_s: float, integral_rad: 
     )
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def integral_rate_rad_s(params: np.ndarray, rotor_rate_rad_s: float, integral_rad: float) -> float:
     """dI/dt = ω_set − ω, zero while the torque is saturated in the error's direction."""
     if params[MODE] == MODE_CONSTANT:

@@ -13,10 +13,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
 
 from simulator.parameters import GRAVITY_M_S2, VehicleParameters
+from simulator.step_kernel import step_kernel
 from simulator.vehicle.bodies import Body
 
 
@@ -201,13 +201,13 @@ def _transmission_rows(vehicle: VehicleParameters, bodies: list[Body], hanger_n:
     return rows
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _point(q, rx, ry, rz):
     """Small-angle motion of point r of a body with padded DOF q (6)."""
     return q[0] + q[4] * rz - q[5] * ry, q[1] + q[5] * rx - q[3] * rz, q[2] + q[3] * ry - q[4] * rx
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _add_point_force(g, rx, ry, rz, fx, fy, fz):
     """g (6) += F at point r and its moment r × F."""
     g[0] += fx
@@ -218,7 +218,7 @@ def _add_point_force(g, rx, ry, rz, fx, fy, fz):
     g[5] += rx * fy - ry * fx
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def add_suspension_forces(
     dof_table, el_bodies, el_points, el_k, el_c, el_pre, el_kr, x, v, forces, work
 ):

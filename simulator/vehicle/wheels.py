@@ -28,8 +28,9 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-import numba
 import numpy as np
+
+from simulator.step_kernel import step_kernel
 
 N_ANGLES = 8192
 MAX_AXLE_DIAMETER_DIFFERENCE_M = 1.0e-3
@@ -140,7 +141,7 @@ def wheel_profile_table(
     return table
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def wheel_profile_m(table, row, theta):
     """Δr of wheel ``row`` at spin angle θ (rad): periodic Catmull–Rom lookup in ``table``."""
     n = table.shape[1] - 3
