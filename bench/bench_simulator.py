@@ -14,6 +14,9 @@ machine the wall clock also measures the other jobs):
   on 8 states recorded along a real run (so the bearings' load zones, the contact
   positions and the drives are those of a run), per step Δt (a part evaluated every K
   steps counts 1/K of a call), the integrator update and anti-alias FIR as the step's rest;
+- the same in short turns: one warm process per kernel, each advancing ``CHUNK_S`` of
+  simulated time in turn, ``--chunks`` times (a shared machine's load changes within a
+  run's 10 s; these pairs see nearly the same load): median µs per step, old / new per pair;
 - cars per core: a car simulated continuously takes 1/factor of a core; with the demo
   fleet's sensor (a window of ``window_s`` every ``period_s``) it takes that times the
   duty cycle;
@@ -40,6 +43,7 @@ REPO = Path(__file__).resolve().parent.parent
 BASELINE_COMMIT = "4e8854d"  # main before session 6 (the kernel of 0.69–0.71× real time)
 SCENARIO = "healthy-300kmh-fra6"
 PROFILE_STATES = 8
+CHUNK_S = 0.1  # simulated seconds per turn in the interleaved comparison
 PROFILE_CALLS = 8000
 
 START_SNIPPET = """
@@ -257,6 +261,51 @@ def measure(scenario: str, seconds: float) -> dict[str, object]:
     }
 
 
+def serve_chunks(scenario: str) -> None:
+    """``--serve`` mode: after settling, advance ``CHUNK_S`` per line read from stdin and print
+    its CPU µs per step (the interleaved comparison's child)."""
+    from simulator import Simulation, load_scenario
+
+    sim = Simulation(load_scenario(scenario))
+    sim.advance(0.05)
+    print("ready", flush=True)
+    for _ in sys.stdin:
+        cpu0 = time.process_time()
+        sim.advance(CHUNK_S)
+        print((time.process_time() - cpu0) / (CHUNK_S / sim.dt_s) * 1e6, flush=True)
+
+
+def interleaved(trees: dict[str, Path], caches: dict[str, Path], chunks: int) -> dict:
+    """µs per step of each tree's kernel, ``chunks`` turns of ``CHUNK_S`` in alternation, one
+    warm process per tree."""
+    procs = {}
+    for name, tree in trees.items():
+        env = {**os.environ, **ONE_THREAD, "NUMBA_CACHE_DIR": str(caches[name])}
+        env["PYTHONPATH"] = str(tree)
+        procs[name] = subprocess.Popen(
+            [sys.executable, __file__, "--serve", "--tree", str(tree)],
+            stdin=subprocess.PIPE,
+            stdout=subprocess.PIPE,
+            text=True,
+            cwd=tree,
+            env=env,
+        )
+    for proc in procs.values():
+        assert proc.stdout is not None and proc.stdout.readline().strip() == "ready"
+    steps: dict[str, list[float]] = {name: [] for name in trees}
+    for _ in range(chunks):
+        for name, proc in procs.items():
+            assert proc.stdin is not None and proc.stdout is not None
+            proc.stdin.write("next\n")
+            proc.stdin.flush()
+            steps[name].append(float(proc.stdout.readline()))
+    for proc in procs.values():
+        assert proc.stdin is not None
+        proc.stdin.close()
+        proc.wait()
+    return steps
+
+
 def export_baseline(commit: str, into: Path) -> Path:
     """The ``simulator/`` package of ``commit``, exported into ``into`` (bench-only copy)."""
     into.mkdir(parents=True, exist_ok=True)
@@ -309,13 +358,19 @@ def main() -> None:
     parser.add_argument("--baseline", default=BASELINE_COMMIT, help="commit of the old kernel")
     parser.add_argument("--window-s", type=float, default=1.0, help="fleet sensor window")
     parser.add_argument("--period-s", type=float, default=10.0, help="fleet sensor period")
+    parser.add_argument("--chunks", type=int, default=20, help="turns of the interleaved run")
     parser.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)
+    parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--tree", type=Path, help=argparse.SUPPRESS)
     args = parser.parse_args()
 
     if args.measure:
         sys.path.insert(0, str(args.tree))
         print(json.dumps(measure(SCENARIO, args.seconds)))
+        return
+    if args.serve:
+        sys.path.insert(0, str(args.tree))
+        serve_chunks(SCENARIO)
         return
 
     with tempfile.TemporaryDirectory() as tmp:
@@ -330,8 +385,10 @@ def main() -> None:
         for _ in range(args.runs):
             for name, tree in trees.items():
                 results[name].append(run_measure(tree, caches[name], args.seconds))
+        turns = interleaved(trees, caches, args.chunks)
 
     new = results["new"][0]
+    dt_us = new["dt_us"]
     print(
         f"{SCENARIO}: {new['n_dof']} DOF, dt = {new['dt_us']:.2f} µs, {args.seconds:g} s "
         f"simulated per run, {args.runs} runs, old kernel = {args.baseline}"
@@ -351,6 +408,14 @@ def main() -> None:
         n["rtf_cpu"] / o["rtf_cpu"] for n, o in zip(results["new"], results["old"], strict=True)
     ]
     print(f"  new / old: {spread(ratio)}x")
+    pairs = [o / n for o, n in zip(turns["old"], turns["new"], strict=True)]
+    print(
+        f"in turns, {args.chunks} x {CHUNK_S:g} s, one process per kernel: µs per step (median) "
+        f"old {statistics.median(turns['old']):.2f}, new {statistics.median(turns['new']):.2f}; "
+        f"real-time factor old {dt_us / statistics.median(turns['old']):.2f}x, "
+        f"new {dt_us / statistics.median(turns['new']):.2f}x; new / old per pair "
+        f"{statistics.median(pairs):.2f}x (median, {spread(pairs)}x)"
+    )
     print("where a step's time goes (CPU µs, median of the runs):")
     print(f"  {'part':48s} {'old':>7s} {'new':>7s}")
     for part in results["new"][0]["profile"]:
