@@ -211,6 +211,15 @@ def integrate_window(
     produced = np.int64(0)  # typed: a literal 0 would compile decimate_block once more
     ws_spin = m.dof[m.ws_body, 4]
     fast = m.fast_dof
+    # the track's DOF t0 … n − 1 as views, indexed from 0: the compiler then drops numba's
+    # wraparound of negative indices (t0's sign is unknown to it); 2 % faster per step
+    n_track = n - t0
+    x_t = x[t0:]
+    v_t = v[t0:]
+    macro_x_t = macro_x[t0:]
+    macro_v_t = macro_v[t0:]
+    a_t = a[t0:]
+    a_prev_t = a_prev[t0:]
     # at a group's macro time x, v are its state (as they may have been set from outside)
     if counters[STEP] % vehicle_ratio == 0:
         for i in m.slow_dof:
@@ -263,22 +272,22 @@ def integrate_window(
                 t_va = (1.0 + psi_t) * tau_t
                 t_vp = psi_t * tau_t
                 if track_step:
-                    for i in range(t0, n):
-                        ai = a[i]
-                        api = a_prev[i]
-                        xi = macro_x[i] + macro_v[i] * tau_t + t_a * ai - t_p * api
-                        vi = macro_v[i] + t_va * ai - t_vp * api
-                        x[i] = xi
-                        v[i] = vi
-                        macro_x[i] = xi
-                        macro_v[i] = vi
-                        a_prev[i] = ai
+                    for k in range(n_track):
+                        ak = a_t[k]
+                        apk = a_prev_t[k]
+                        xk = macro_x_t[k] + macro_v_t[k] * tau_t + t_a * ak - t_p * apk
+                        vk = macro_v_t[k] + t_va * ak - t_vp * apk
+                        x_t[k] = xk
+                        v_t[k] = vk
+                        macro_x_t[k] = xk
+                        macro_v_t[k] = vk
+                        a_prev_t[k] = ak
                 else:
-                    for i in range(t0, n):
-                        ai = a[i]
-                        api = a_prev[i]
-                        x[i] = macro_x[i] + macro_v[i] * tau_t + t_a * ai - t_p * api
-                        v[i] = macro_v[i] + t_va * ai - t_vp * api
+                    for k in range(n_track):
+                        ak = a_t[k]
+                        apk = a_prev_t[k]
+                        x_t[k] = macro_x_t[k] + macro_v_t[k] * tau_t + t_a * ak - t_p * apk
+                        v_t[k] = macro_v_t[k] + t_va * ak - t_vp * apk
                 accelerations(
                     m,
                     x,
