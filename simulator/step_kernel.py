@@ -2,7 +2,7 @@
 
 With numba's reference counting (NRT) on, a compiled function counts every array argument
 up on entry and down on return, one locked increment each; for the ``Model`` tuple (69
-arrays) and the ``Scratch`` (15) that was about 150 per call of a force kernel, 3 µs of the
+arrays) and the ``Scratch`` (15) that was about 150 per call of a force kernel, 2–3 µs of the
 car's 11 µs per step Δt (session 9, ``docs/performance.md``). Off (``_nrt=False``), the
 kernels pass arrays as plain views. Such a kernel must not allocate (numba refuses to compile
 an allocation without NRT): its work arrays come from ``forces.make_scratch``.
