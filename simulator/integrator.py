@@ -41,6 +41,7 @@ import numba
 import numpy as np
 
 from simulator.forces import N_WHEELS, accelerations, bearing_accelerations
+from simulator.step_kernel import step_kernel
 
 # counters: step index, steps since last output, started flags: fast DOF, vehicle, track
 STEP, PHASE, STARTED, VEHICLE_STARTED, TRACK_STARTED = range(5)
@@ -66,7 +67,7 @@ def history_rows(n_taps: int, decimation: int) -> int:
     return n_taps - 1 + BLOCK_SAMPLES * decimation
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def reference_motion(profile_t, profile_v, profile_x, t):
     """(position m, speed m/s, acceleration m/s²) of the reference frame at time t."""
     n = profile_t.shape[0]
@@ -80,7 +81,7 @@ def reference_motion(profile_t, profile_v, profile_x, t):
     return profile_x[i] + profile_v[i] * tau + 0.5 * acc * tau * tau, profile_v[i] + acc * tau, acc
 
 
-@numba.njit(cache=True)
+@step_kernel()
 def record_raw(m, a, acc_ref, wheel_forces, raw):
     """The 40 raw channels: vertical acceleration at the sensor (the box's z plus its housing
     modes, z̈ + Σ φ_s·q̈), axlebox y, x acceleration (x absolute), wheel normal, lateral
@@ -129,7 +130,7 @@ def decimate_block(taps, history, n_samples, decimation, out_channels, first):
     return finite
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _interpolate(idx, x, v, macro_x, macro_v, a, a_prev, tau, started):
     """x, v at idx: Zhai's step of length tau from the group's last macro time (a, a_prev:
     the group's accelerations there and at the one before)."""
@@ -145,7 +146,7 @@ def _interpolate(idx, x, v, macro_x, macro_v, a, a_prev, tau, started):
         v[i] = macro_v[i] + c_va * ai - c_vp * api
 
 
-@numba.njit(cache=True, fastmath=True)
+@step_kernel(fastmath=True)
 def _macro_step(idx, x, v, macro_x, macro_v, a, a_prev, step, started):
     """The group's Zhai step (length ``step``) to its next macro time at idx: x, v and the
     kept macro state; a becomes a_prev (the force evaluation then writes a)."""
@@ -210,6 +211,15 @@ def integrate_window(
     produced = np.int64(0)  # typed: a literal 0 would compile decimate_block once more
     ws_spin = m.dof[m.ws_body, 4]
     fast = m.fast_dof
+    # the track's DOF t0 … n − 1 as views, indexed from 0: the compiler then drops numba's
+    # wraparound of negative indices (t0's sign is unknown to it); 2 % faster per step
+    n_track = n - t0
+    x_t = x[t0:]
+    v_t = v[t0:]
+    macro_x_t = macro_x[t0:]
+    macro_v_t = macro_v[t0:]
+    a_t = a[t0:]
+    a_prev_t = a_prev[t0:]
     # at a group's macro time x, v are its state (as they may have been set from outside)
     if counters[STEP] % vehicle_ratio == 0:
         for i in m.slow_dof:
@@ -262,22 +272,22 @@ def integrate_window(
                 t_va = (1.0 + psi_t) * tau_t
                 t_vp = psi_t * tau_t
                 if track_step:
-                    for i in range(t0, n):
-                        ai = a[i]
-                        api = a_prev[i]
-                        xi = macro_x[i] + macro_v[i] * tau_t + t_a * ai - t_p * api
-                        vi = macro_v[i] + t_va * ai - t_vp * api
-                        x[i] = xi
-                        v[i] = vi
-                        macro_x[i] = xi
-                        macro_v[i] = vi
-                        a_prev[i] = ai
+                    for k in range(n_track):
+                        ak = a_t[k]
+                        apk = a_prev_t[k]
+                        xk = macro_x_t[k] + macro_v_t[k] * tau_t + t_a * ak - t_p * apk
+                        vk = macro_v_t[k] + t_va * ak - t_vp * apk
+                        x_t[k] = xk
+                        v_t[k] = vk
+                        macro_x_t[k] = xk
+                        macro_v_t[k] = vk
+                        a_prev_t[k] = ak
                 else:
-                    for i in range(t0, n):
-                        ai = a[i]
-                        api = a_prev[i]
-                        x[i] = macro_x[i] + macro_v[i] * tau_t + t_a * ai - t_p * api
-                        v[i] = macro_v[i] + t_va * ai - t_vp * api
+                    for k in range(n_track):
+                        ak = a_t[k]
+                        apk = a_prev_t[k]
+                        x_t[k] = macro_x_t[k] + macro_v_t[k] * tau_t + t_a * ak - t_p * apk
+                        v_t[k] = macro_v_t[k] + t_va * ak - t_vp * apk
                 accelerations(
                     m,
                     x,
