@@ -97,6 +97,26 @@ def test_kernel_matches_roller_by_roller_trigonometry(seed: int) -> None:
     np.testing.assert_allclose(force, expected_force, rtol=1e-9, atol=1e-6)
 
 
+@pytest.mark.parametrize(
+    ("radial_m", "axial_m"),
+    [(30e-6, 0.0), (80e-6, 10e-6), (60e-6, 150e-6), (400e-6, 0.0), (20e-6, 400e-6)],
+)
+def test_kernel_matches_the_reference_wherever_the_load_zone_sits(
+    radial_m: float, axial_m: float
+) -> None:
+    """The power is evaluated only on the rollers that can carry load (``_loaded_runs``):
+    zones of a few rollers to all of them (an axial push), across roller Z − 1 to 0."""
+    params = pack_params(BEARING)
+    for shaft_angle in np.linspace(0.0, 2 * np.pi / cage_ratio(BEARING), 85):
+        rel_disp = np.array([0.3 * radial_m, axial_m, radial_m])
+        force, loads = evaluate(params, HEALTHY, rel_disp, shaft_angle)
+        expected_force, expected_loads = reference_loads(
+            BEARING, rel_disp, roller_azimuths_rad(params, shaft_angle)
+        )
+        np.testing.assert_allclose(loads, expected_loads, rtol=1e-9, atol=1e-6)
+        np.testing.assert_allclose(force, expected_force, rtol=1e-9, atol=1e-6)
+
+
 def test_centred_journal_inside_the_clearance_carries_nothing() -> None:
     params = pack_params(BEARING)
     force, loads = evaluate(params, HEALTHY, np.array([0.0, 0.0, 0.4 * BEARING.clearance_m / 2]))
