@@ -42,7 +42,6 @@ HERTZ_EXPONENT = 10.0 / 9.0
 ONE_HIGH_BITS = 0x3FF00000  # the upper 32 of the IEEE 754 bits of 1.0
 GUESS_OFFSET = -51000  # centres the first guess of x^(−1/9) (error −2.7 % … +3.3 %)
 MIN_DEFLECTION_M = 1e-30  # the power's argument for unloaded rollers (their Q is set to 0)
-BLOCK = 4  # the power's loop bounds are rounded to whole SIMD vectors (AVX2: 4 float64)
 
 (
     N_ROLLERS,
@@ -149,20 +148,17 @@ def power_10_9(x):
     1e-30 … 1e30); x^(10/9) = x²·r⁸.
     """
     r = _root9_guess(x)
-    # short dependency chains (the loop is latency-bound): x·r⁹ − 1 = (x·r)·r⁸ − 1, the
-    # series by Estrin's scheme
     r2 = r * r
     r4 = r2 * r2
-    e = (x * r) * (r4 * r4) - 1.0
-    e2 = e * e
-    r = r + (r * e) * ((ROOT9_C1 + e * ROOT9_C2) + e2 * ((ROOT9_C3 + e * ROOT9_C4) + e2 * ROOT9_C5))
+    e = x * (r4 * r4 * r) - 1.0
+    r = r * (1.0 + e * (ROOT9_C1 + e * (ROOT9_C2 + e * (ROOT9_C3 + e * (ROOT9_C4 + e * ROOT9_C5)))))
     r2 = r * r
     r4 = r2 * r2
-    e = (x * r) * (r4 * r4) - 1.0
-    r = r + (r * e) * ((ROOT9_C1 + e * ROOT9_C2) + (e * e) * ROOT9_C3)
+    e = x * (r4 * r4 * r) - 1.0
+    r = r * (1.0 + e * (ROOT9_C1 + e * (ROOT9_C2 + e * ROOT9_C3)))
     r2 = r * r
     r4 = r2 * r2
-    return (x * x) * (r4 * r4)
+    return x * x * (r4 * r4)
 
 
 @step_kernel()
@@ -229,9 +225,10 @@ def _row_deflections(
     uz: float,
     shaft_angle_rad: float,
     deflections: np.ndarray,
-) -> tuple[float, float, int, int, int, int]:
+) -> tuple[float, float]:
     """δ_j of row ``row``'s Z rollers into deflections[row] (m); returns cos, sin of its cage
-    angle and the two ranges of rollers that can carry load (``_loaded_runs``)."""
+    angle. (Rows indexed in place: no array views, whose reference counts cost more than
+    the arithmetic here.)"""
     z = int(params[N_ROLLERS])
     cos_a = params[COS_ALPHA]
     sin_a = params[SIN_ALPHA]
@@ -243,51 +240,10 @@ def _row_deflections(
     a = (ux * s0 + uz * c0) * cos_a
     b = (ux * c0 - uz * s0) * cos_a
     base = -params[HALF_CLEARANCE] * cos_a + side * uy * sin_a
-    # the first and last loaded (δ > 0) and unloaded rollers, before the defects
-    first_on = z
-    last_on = -1
-    first_off = z
-    last_off = -1
     for j in range(z):
-        delta = a * params[N_SCALARS + j] + b * params[N_SCALARS + z + j] + base
-        deflections[row, j] = delta
-        on = delta > 0.0
-        first_on = min(first_on, j if on else z)
-        last_on = max(last_on, j if on else -1)
-        first_off = min(first_off, z if on else j)
-        last_off = max(last_off, -1 if on else j)
+        deflections[row, j] = a * params[N_SCALARS + j] + b * params[N_SCALARS + z + j] + base
     _subtract_defect_depths(params, defects, row, cage_rad, shaft_angle_rad, deflections)
-    lo, hi, lo_wrap, hi_wrap = _loaded_runs(z, first_on, last_on, first_off, last_off)
-    return c0, s0, lo, hi, lo_wrap, hi_wrap
-
-
-@step_kernel(fastmath=True, inline="always")
-def _loaded_runs(
-    z: int, first_on: int, last_on: int, first_off: int, last_off: int
-) -> tuple[int, int, int, int]:
-    """Two index ranges [lo, hi), [lo_wrap, hi_wrap) that together hold every roller with
-    δ > 0, their bounds rounded out to multiples of BLOCK (or to Z).
-
-    Before the defects' depths δ_j = R·cos(θc + φj − ψu) + δ0 is positive on one cyclic run
-    of consecutive rollers (a defect only lowers δ): if the run passes from roller Z − 1 to
-    0 it is 0…first_off − 1 and last_off + 1…Z − 1, else first_on…last_on.
-    """
-    if first_on == 0 and last_on == z - 1 and first_off < z:
-        hi = min(-(-first_off // BLOCK) * BLOCK, z)
-        return 0, hi, max((last_off + 1) // BLOCK * BLOCK, hi), z
-    if last_on < 0:
-        return 0, 0, 0, 0
-    return first_on // BLOCK * BLOCK, min(-(-(last_on + 1) // BLOCK) * BLOCK, z), 0, 0
-
-
-@step_kernel(fastmath=True, inline="always")
-def _hertz_loads(k_hertz: float, loads: np.ndarray) -> None:
-    """loads[j] ← Q_j = K·δ_j^(10/9) (0 where δ_j ≤ 0), branch-free. (A view looped from
-    index 0: no negative-index wraparound, so the loop vectorises.)"""
-    for j in range(loads.shape[0]):
-        delta = loads[j]
-        q = k_hertz * power_10_9(max(delta, MIN_DEFLECTION_M))
-        loads[j] = q if delta > 0.0 else 0.0
+    return c0, s0
 
 
 @step_kernel(fastmath=True, inline="always")
@@ -315,29 +271,31 @@ def bearing_force(
     ux = rel_disp[0]
     uy = rel_disp[1]
     uz = rel_disp[2]
+    # pass 1: the deflections δ of both rows' rollers into out_roller_loads
+    c_0, s_0 = _row_deflections(params, defects, 0, ux, uy, uz, shaft_angle_rad, out_roller_loads)
+    c_1, s_1 = _row_deflections(params, defects, 1, ux, uy, uz, shaft_angle_rad, out_roller_loads)
     fx = 0.0
     fy = 0.0
     fz = 0.0
     for row in range(N_ROWS):
-        # pass 1: the deflections δ of the row's rollers into out_roller_loads
-        c0, s0, lo, hi, lo_wrap, hi_wrap = _row_deflections(
-            params, defects, row, ux, uy, uz, shaft_angle_rad, out_roller_loads
-        )
-        # pass 2: Q = K·δ^(10/9) on the rollers that can carry load; elsewhere δ ≤ 0 stays
-        _hertz_loads(k_hertz, out_roller_loads[row, lo:hi])
-        _hertz_loads(k_hertz, out_roller_loads[row, lo_wrap:hi_wrap])
-        # pass 3: the resultants (Q = 0 where δ ≤ 0), and the centrifugal part of the cup
-        # loads
+        # pass 2: Q = K·δ^(10/9) (0 where δ ≤ 0), branch-free over the row's rollers
+        for j in range(z):
+            delta = out_roller_loads[row, j]
+            q = k_hertz * power_10_9(max(delta, MIN_DEFLECTION_M))
+            out_roller_loads[row, j] = q if delta > 0.0 else 0.0
+        # pass 3: the resultants, and the centrifugal part of the cup loads
         side = 1.0 - 2.0 * row
         sum_cos = 0.0
         sum_sin = 0.0
         sum_q = 0.0
         for j in range(z):
-            q = max(out_roller_loads[row, j], 0.0)
+            q = out_roller_loads[row, j]
             sum_cos += q * params[N_SCALARS + j]
             sum_sin += q * params[N_SCALARS + z + j]
             sum_q += q
             out_roller_loads[row, j] = q + q_centrifugal
+        c0 = c_0 if row == 0 else c_1
+        s0 = s_0 if row == 0 else s_1
         fx += cos_a * (s0 * sum_cos + c0 * sum_sin)
         fy += side * sin_a * sum_q
         fz += cos_a * (c0 * sum_cos - s0 * sum_sin)

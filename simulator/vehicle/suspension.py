@@ -201,13 +201,13 @@ def _transmission_rows(vehicle: VehicleParameters, bodies: list[Body], hanger_n:
     return rows
 
 
-@step_kernel(fastmath=True, inline="always")
+@step_kernel(fastmath=True)
 def _point(q, rx, ry, rz):
     """Small-angle motion of point r of a body with padded DOF q (6)."""
     return q[0] + q[4] * rz - q[5] * ry, q[1] + q[5] * rx - q[3] * rz, q[2] + q[3] * ry - q[4] * rx
 
 
-@step_kernel(fastmath=True, inline="always")
+@step_kernel(fastmath=True)
 def _add_point_force(g, rx, ry, rz, fx, fy, fz):
     """g (6) += F at point r and its moment r × F."""
     g[0] += fx

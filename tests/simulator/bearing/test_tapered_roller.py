@@ -104,8 +104,8 @@ def test_kernel_matches_roller_by_roller_trigonometry(seed: int) -> None:
 def test_kernel_matches_the_reference_wherever_the_load_zone_sits(
     radial_m: float, axial_m: float
 ) -> None:
-    """The power is evaluated only on the rollers that can carry load (``_loaded_runs``):
-    zones of a few rollers to all of them (an axial push), across roller Z − 1 to 0."""
+    """Load zones of a few rollers to all of them (an axial push), at every position of the
+    cage over a revolution (so also across roller Z − 1 to 0)."""
     params = pack_params(BEARING)
     for shaft_angle in np.linspace(0.0, 2 * np.pi / cage_ratio(BEARING), 85):
         rel_disp = np.array([0.3 * radial_m, axial_m, radial_m])
