@@ -57,6 +57,8 @@ Scratch = namedtuple(
         "vec",
         "rollers",
         "creep",
+        "contact_sums",
+        "contact_loads",
         "mesh",
         "held",
     ],
@@ -80,6 +82,8 @@ def make_scratch(model) -> Scratch:
         vec=np.zeros((3, 3)),
         rollers=np.zeros((2, 21)),
         creep=np.zeros(2),
+        contact_sums=np.zeros((2, 5)),
+        contact_loads=np.zeros((2, 2)),
         mesh=np.zeros((2, 3)),
         held=np.zeros(model.inv_mass.shape[0]),
     )
@@ -417,53 +421,83 @@ def _transmission_forces(m, x, v, f, sc, x_ref, speed, acc_ref):
 @step_kernel(fastmath=True)
 def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_forces, with_track):
     """Wheel–rail contact of the 8 wheels; writes normal and lateral force per wheel. The
-    contact forces' modal loads on the rails only ``with_track`` (``accelerations``)."""
+    contact forces' modal loads on the rails only ``with_track`` (``accelerations``).
+
+    Per wheelset both rails' modal sums (z, y, ẏ, θ, θ̇ under each wheel: Σ φ_k·q_k) run in
+    one pass over the mode values φ, and both rails' modal loads in another."""
     n_m = m.n_modes
     b0 = m.contact_half
     h = m.head_height
     v_reg = max(speed, m.min_creep_speed)
+    phi = sc.phi
+    sums = sc.contact_sums
+    loads = sc.contact_loads
     for w in range(4):
         ws = m.dof[m.ws_body[w]]
         x_abs = x_ref + m.ws_x_nominal[w] + x[ws[0]]
         s_ring = x_abs - m.period * math.floor(x_abs / m.period)
-        shapes_at(s_ring, m.period, sc.phi)
+        shapes_at(s_ring, m.period, phi)
+        # the rails' blocks: left vertical, lateral, torsion, then the right's
+        b_l = m.rail_start
+        b_r = b_l + 3 * n_m
+        qv_l = x[b_l : b_l + n_m]
+        ql_l = x[b_l + n_m : b_l + 2 * n_m]
+        qld_l = v[b_l + n_m : b_l + 2 * n_m]
+        qt_l = x[b_l + 2 * n_m : b_l + 3 * n_m]
+        qtd_l = v[b_l + 2 * n_m : b_l + 3 * n_m]
+        qv_r = x[b_r : b_r + n_m]
+        ql_r = x[b_r + n_m : b_r + 2 * n_m]
+        qld_r = v[b_r + n_m : b_r + 2 * n_m]
+        qt_r = x[b_r + 2 * n_m : b_r + 3 * n_m]
+        qtd_r = v[b_r + 2 * n_m : b_r + 3 * n_m]
+        zl = 0.0
+        yl = 0.0
+        vyl = 0.0
+        tl = 0.0
+        vtl = 0.0
+        zr = 0.0
+        yr = 0.0
+        vyr = 0.0
+        tr = 0.0
+        vtr = 0.0
+        for k in range(n_m):
+            p = phi[k]
+            zl += p * qv_l[k]
+            yl += p * ql_l[k]
+            vyl += p * qld_l[k]
+            tl += p * qt_l[k]
+            vtl += p * qtd_l[k]
+            zr += p * qv_r[k]
+            yr += p * ql_r[k]
+            vyr += p * qld_r[k]
+            tr += p * qt_r[k]
+            vtr += p * qtd_r[k]
+        sums[0, 0] = zl
+        sums[0, 1] = yl
+        sums[0, 2] = vyl
+        sums[0, 3] = tl
+        sums[0, 4] = vtl
+        sums[1, 0] = zr
+        sums[1, 1] = yr
+        sums[1, 2] = vyr
+        sums[1, 3] = tr
+        sums[1, 4] = vtr
         # the wheelset's z is its centre's rise above the height it has on round wheels of
         # the axle's mean true radius r_axle
         r_axle = 0.5 * (m.wheel_radii[2 * w] + m.wheel_radii[2 * w + 1])
         for side in range(2):
             sgn = 1.0 if side == 0 else -1.0
             r0 = m.wheel_radii[2 * w + side]
-            bv = m.rail_start + (side * 3) * n_m
-            bl = bv + n_m
-            bt = bl + n_m
-            qv = x[bv : bv + n_m]
-            ql = x[bl : bl + n_m]
-            qld = v[bl : bl + n_m]
-            qt = x[bt : bt + n_m]
-            qtd = v[bt : bt + n_m]
-            phi = sc.phi
-            zr = 0.0
-            yr = 0.0
-            vyr = 0.0
-            th = 0.0
-            vth = 0.0
-            for k in range(n_m):
-                p = phi[k]
-                zr += p * qv[k]
-                yr += p * ql[k]
-                vyr += p * qld[k]
-                th += p * qt[k]
-                vth += p * qtd[k]
             iz, _ = _irregularity(irr, side, irr_x0, irr_dx, x_abs)
             iy, diy = _irregularity(irr, 2 + side, irr_x0, irr_dx, x_abs)
-            y_head = yr - h * th + iy
-            vy_head = vyr - h * vth + diy * speed
+            y_head = sums[side, 1] - h * sums[side, 3] + iy
+            vy_head = sums[side, 2] - h * sums[side, 4] + diy * speed
             dy = x[ws[1]] - y_head
             rr = rolling_radius_m(r0, m.conicity, sgn, dy)
             # the tread under the contact: out-of-roundness and flats at the spin angle
             dr = wheel_profile_m(m.wheel_oor, 2 * w + side, x[ws[4]])
             z_wheel = x[ws[2]] + sgn * b0 * x[ws[3]] - (rr - r_axle) - dr
-            penetration = zr + iz - z_wheel
+            penetration = sums[side, 0] + iz - z_wheel
             normal = hertz_normal_force_n(penetration, m.hertz_g)
             slip_x = speed + v[ws[0]] - sgn * b0 * v[ws[5]] - rr * v[ws[4]]
             slip_y = v[ws[1]] + rr * v[ws[3]] - speed * x[ws[5]] - vy_head
@@ -486,18 +520,31 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             f[ws[3]] += sgn * b0 * normal + rr * fy
             f[ws[4]] -= rr * fx
             f[ws[5]] -= sgn * b0 * fx
-            if with_track:
-                fv = f[bv : bv + n_m]
-                fl = f[bl : bl + n_m]
-                ft = f[bt : bt + n_m]
-                h_fy = h * fy
-                for k in range(n_m):
-                    p = phi[k]
-                    fv[k] -= p * normal
-                    fl[k] -= p * fy
-                    ft[k] += p * h_fy
+            loads[side, 0] = normal
+            loads[side, 1] = fy
             wheel_forces[2 * w + side] = normal
             wheel_forces[N_WHEELS + 2 * w + side] = fy
+        if with_track:
+            fv_l = f[b_l : b_l + n_m]
+            fl_l = f[b_l + n_m : b_l + 2 * n_m]
+            ft_l = f[b_l + 2 * n_m : b_l + 3 * n_m]
+            fv_r = f[b_r : b_r + n_m]
+            fl_r = f[b_r + n_m : b_r + 2 * n_m]
+            ft_r = f[b_r + 2 * n_m : b_r + 3 * n_m]
+            n_l = loads[0, 0]
+            y_l = loads[0, 1]
+            hy_l = h * y_l
+            n_r = loads[1, 0]
+            y_r = loads[1, 1]
+            hy_r = h * y_r
+            for k in range(n_m):
+                p = phi[k]
+                fv_l[k] -= p * n_l
+                fl_l[k] -= p * y_l
+                ft_l[k] += p * hy_l
+                fv_r[k] -= p * n_r
+                fl_r[k] -= p * y_r
+                ft_r[k] += p * hy_r
 
 
 @step_kernel(fastmath=True)

@@ -95,15 +95,42 @@ def mode_shapes(n_harmonics: int, period_m: float, s_m: np.ndarray) -> np.ndarra
 
 @step_kernel(fastmath=True)
 def shapes_at(s_m, period_m, out):
-    """Fill ``out`` (2N+1) with the ring mode values at s by the angle-addition recurrence."""
+    """Fill ``out`` (2N+1) with the ring mode values at s by angle addition,
+    e^{i(n+4)θ} = e^{inθ}·e^{i4θ}, in four interleaved chains (n ≡ 1, 2, 3, 4 mod 4) so that
+    the products do not wait on each other (one chain of N multiplications is latency-bound)."""
     theta = 2.0 * math.pi * s_m / period_m
     c1 = math.cos(theta)
     s1 = math.sin(theta)
     out[0] = 1.0
-    c = 1.0
-    s = 0.0
     n_h = (out.shape[0] - 1) // 2
-    for n in range(1, n_h + 1):
-        c, s = c * c1 - s * s1, s * c1 + c * s1
-        out[2 * n - 1] = c
-        out[2 * n] = s
+    c2 = c1 * c1 - s1 * s1
+    s2 = 2.0 * s1 * c1
+    c3 = c2 * c1 - s2 * s1
+    s3 = s2 * c1 + c2 * s1
+    c4 = c2 * c2 - s2 * s2
+    s4 = 2.0 * s2 * c2
+    ca, sa, cb, sb, cc, sc, cd, sd = c1, s1, c2, s2, c3, s3, c4, s4
+    n = 1
+    while n + 3 <= n_h:
+        out[2 * n - 1] = ca
+        out[2 * n] = sa
+        out[2 * n + 1] = cb
+        out[2 * n + 2] = sb
+        out[2 * n + 3] = cc
+        out[2 * n + 4] = sc
+        out[2 * n + 5] = cd
+        out[2 * n + 6] = sd
+        ca, sa = ca * c4 - sa * s4, sa * c4 + ca * s4
+        cb, sb = cb * c4 - sb * s4, sb * c4 + cb * s4
+        cc, sc = cc * c4 - sc * s4, sc * c4 + cc * s4
+        cd, sd = cd * c4 - sd * s4, sd * c4 + cd * s4
+        n += 4
+    if n <= n_h:
+        out[2 * n - 1] = ca
+        out[2 * n] = sa
+    if n + 1 <= n_h:
+        out[2 * n + 1] = cb
+        out[2 * n + 2] = sb
+    if n + 2 <= n_h:
+        out[2 * n + 3] = cc
+        out[2 * n + 4] = sc
