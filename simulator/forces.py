@@ -57,8 +57,6 @@ Scratch = namedtuple(
         "vec",
         "rollers",
         "creep",
-        "contact_sums",
-        "contact_loads",
         "mesh",
         "held",
     ],
@@ -82,8 +80,6 @@ def make_scratch(model) -> Scratch:
         vec=np.zeros((3, 3)),
         rollers=np.zeros((2, 21)),
         creep=np.zeros(2),
-        contact_sums=np.zeros((2, 5)),
-        contact_loads=np.zeros((2, 2)),
         mesh=np.zeros((2, 3)),
         held=np.zeros(model.inv_mass.shape[0]),
     )
@@ -430,8 +426,6 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
     h = m.head_height
     v_reg = max(speed, m.min_creep_speed)
     phi = sc.phi
-    sums = sc.contact_sums
-    loads = sc.contact_loads
     for w in range(4):
         ws = m.dof[m.ws_body[w]]
         x_abs = x_ref + m.ws_x_nominal[w] + x[ws[0]]
@@ -472,16 +466,12 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             vyr += p * qld_r[k]
             tr += p * qt_r[k]
             vtr += p * qtd_r[k]
-        sums[0, 0] = zl
-        sums[0, 1] = yl
-        sums[0, 2] = vyl
-        sums[0, 3] = tl
-        sums[0, 4] = vtl
-        sums[1, 0] = zr
-        sums[1, 1] = yr
-        sums[1, 2] = vyr
-        sums[1, 3] = tr
-        sums[1, 4] = vtr
+        # each wheel's loads on its rail: normal, lateral (no new scratch arrays: every
+        # kernel taking the Scratch passes each of its arrays)
+        n_l = 0.0
+        y_l = 0.0
+        n_r = 0.0
+        y_r = 0.0
         # the wheelset's z is its centre's rise above the height it has on round wheels of
         # the axle's mean true radius r_axle
         r_axle = 0.5 * (m.wheel_radii[2 * w] + m.wheel_radii[2 * w + 1])
@@ -490,14 +480,18 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             r0 = m.wheel_radii[2 * w + side]
             iz, _ = _irregularity(irr, side, irr_x0, irr_dx, x_abs)
             iy, diy = _irregularity(irr, 2 + side, irr_x0, irr_dx, x_abs)
-            y_head = sums[side, 1] - h * sums[side, 3] + iy
-            vy_head = sums[side, 2] - h * sums[side, 4] + diy * speed
+            if side == 0:
+                z_rail, y_rail, vy_rail, th, vth = zl, yl, vyl, tl, vtl
+            else:
+                z_rail, y_rail, vy_rail, th, vth = zr, yr, vyr, tr, vtr
+            y_head = y_rail - h * th + iy
+            vy_head = vy_rail - h * vth + diy * speed
             dy = x[ws[1]] - y_head
             rr = rolling_radius_m(r0, m.conicity, sgn, dy)
             # the tread under the contact: out-of-roundness and flats at the spin angle
             dr = wheel_profile_m(m.wheel_oor, 2 * w + side, x[ws[4]])
             z_wheel = x[ws[2]] + sgn * b0 * x[ws[3]] - (rr - r_axle) - dr
-            penetration = sums[side, 0] + iz - z_wheel
+            penetration = z_rail + iz - z_wheel
             normal = hertz_normal_force_n(penetration, m.hertz_g)
             slip_x = speed + v[ws[0]] - sgn * b0 * v[ws[5]] - rr * v[ws[4]]
             slip_y = v[ws[1]] + rr * v[ws[3]] - speed * x[ws[5]] - vy_head
@@ -520,8 +514,12 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             f[ws[3]] += sgn * b0 * normal + rr * fy
             f[ws[4]] -= rr * fx
             f[ws[5]] -= sgn * b0 * fx
-            loads[side, 0] = normal
-            loads[side, 1] = fy
+            if side == 0:
+                n_l = normal
+                y_l = fy
+            else:
+                n_r = normal
+                y_r = fy
             wheel_forces[2 * w + side] = normal
             wheel_forces[N_WHEELS + 2 * w + side] = fy
         if with_track:
@@ -531,11 +529,7 @@ def _contact_forces(m, x, v, f, sc, x_ref, speed, irr, irr_x0, irr_dx, wheel_for
             fv_r = f[b_r : b_r + n_m]
             fl_r = f[b_r + n_m : b_r + 2 * n_m]
             ft_r = f[b_r + 2 * n_m : b_r + 3 * n_m]
-            n_l = loads[0, 0]
-            y_l = loads[0, 1]
             hy_l = h * y_l
-            n_r = loads[1, 0]
-            y_r = loads[1, 1]
             hy_r = h * y_r
             for k in range(n_m):
                 p = phi[k]
