@@ -167,24 +167,6 @@ def _macro_step(idx, x, v, macro_x, macro_v, a, a_prev, step, started):
         a_prev[i] = ai
 
 
-@step_kernel(fastmath=True)
-def _track_interpolant(x_t, v_t, macro_x_t, macro_v_t, a_t, a_prev_t, n_rail, tau, started):
-    """The track's interpolant (Zhai's step of length tau from its macro time) on what the
-    contact reads between the track's steps: x of the 6 rail blocks (each rail's vertical,
-    lateral, torsion modes, n_rail each, from index 0 of the track's views) and v of the
-    lateral and torsion blocks (610 of the 888 values at the default track)."""
-    psi = 0.5 if started else 0.0
-    c_a = (0.5 + psi) * tau * tau
-    c_p = psi * tau * tau
-    c_va = (1.0 + psi) * tau
-    c_vp = psi * tau
-    for k in range(6 * n_rail):
-        x_t[k] = macro_x_t[k] + macro_v_t[k] * tau + c_a * a_t[k] - c_p * a_prev_t[k]
-    for r in range(2):
-        for k in range((3 * r + 1) * n_rail, (3 * r + 3) * n_rail):
-            v_t[k] = macro_v_t[k] + c_va * a_t[k] - c_vp * a_prev_t[k]
-
-
 @numba.njit(cache=True, fastmath=True)
 def integrate_window(
     m,
@@ -221,9 +203,7 @@ def integrate_window(
     a_prev: each group's accelerations at its last step (or macro time) and at the one
     before (a slow group's entries are written only at its macro times); macro_x, macro_v
     (n,): the slow groups' state at their last macro time (module docstring); a group at
-    its macro time now takes x, v. Between the track's steps its interpolant runs only on
-    what the contact reads (``_track_interpolant``); at the window's end the whole track
-    state is at its interpolant of the last vehicle step."""
+    its macro time now takes x, v."""
     n = x.shape[0]
     t0 = m.rail_start
     n_past = taps.shape[0] - 1
@@ -303,18 +283,11 @@ def integrate_window(
                         macro_v_t[k] = vk
                         a_prev_t[k] = ak
                 else:
-                    # between the track's steps only what the contact reads
-                    _track_interpolant(
-                        x_t,
-                        v_t,
-                        macro_x_t,
-                        macro_v_t,
-                        a_t,
-                        a_prev_t,
-                        m.n_modes,
-                        tau_t,
-                        counters[TRACK_STARTED],
-                    )
+                    for k in range(n_track):
+                        ak = a_t[k]
+                        apk = a_prev_t[k]
+                        x_t[k] = macro_x_t[k] + macro_v_t[k] * tau_t + t_a * ak - t_p * apk
+                        v_t[k] = macro_v_t[k] + t_va * ak - t_vp * apk
                 accelerations(
                     m,
                     x,
@@ -362,18 +335,5 @@ def integrate_window(
                 history[r, c] = history[n_rows + r, c]
         produced += n_block
         if not finite:
-            break
-    # the state at the window's end: the track's interpolant at the last vehicle step also
-    # for the values the contact does not read
-    last_vehicle = counters[STEP] - counters[STEP] % vehicle_ratio
-    into_t = last_vehicle % track_ratio
-    if into_t != 0:
-        tau_t = into_t * dt
-        psi_t = 0.5 if counters[TRACK_STARTED] else 0.0
-        for k in range(n_track):
-            ak = a_t[k]
-            apk = a_prev_t[k]
-            x_t[k] = macro_x_t[k] + macro_v_t[k] * tau_t + (0.5 + psi_t) * tau_t * tau_t * ak
-            x_t[k] -= psi_t * tau_t * tau_t * apk
-            v_t[k] = macro_v_t[k] + (1.0 + psi_t) * tau_t * ak - psi_t * tau_t * apk
-    return finite
+            return False
+    return True
