@@ -100,7 +100,10 @@ def wait_for_windows(backend: LiveBackend, worker: WorkerProcess, n: int) -> Non
 def test_a_run_registers_its_assets_and_delivers_every_window_once_through_an_outage(
     live_backend: LiveBackend, tmp_path: Path
 ) -> None:
-    worker = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=7.0), tmp_path)
+    # 10 windows per axlebox: after the first 8 are stored the worker still has 9 per box
+    # to simulate (about 2 s of CPU at 1x real time), so the outage falls mid-run; with 5
+    # per box a faster kernel sent them all before the backend had stopped
+    worker = WorkerProcess(live_backend, fleet_file(tmp_path, duration_s=12.0), tmp_path)
     wait_for_windows(live_backend, worker, 8)
     live_backend.stop()
     time.sleep(3.0)  # the simulation goes on, the windows wait on disk
@@ -116,12 +119,12 @@ def test_a_run_registers_its_assets_and_delivers_every_window_once_through_an_ou
         for box in wheelset["axleboxes"]
     ]
     assert sorted(boxes) == sorted(f"T01-{b}" for b in AXLEBOXES)
-    # windows start at t = 2, 3, ... 6 s: five per axlebox
+    # windows start at t = 2, 3, ... 11 s: ten per axlebox
     per_box = {box: live_backend.window_ids(box) for box in boxes}
-    assert all(len(ids) == 5 for ids in per_box.values()), per_box
+    assert all(len(ids) == 10 for ids in per_box.values()), per_box
     every = [w for ids in per_box.values() for w in ids]
-    assert len(set(every)) == len(every) == 40
-    assert worker.counts() == {"simulated": 40, "sent": 40, "queued": 0, "failed": 0}
+    assert len(set(every)) == len(every) == 80
+    assert worker.counts() == {"simulated": 80, "sent": 80, "queued": 0, "failed": 0}
     windows = live_backend.get("/api/v1/axleboxes/T01-C1-B2-A1-R/windows")["items"]
     assert all(abs(w["speed_kmh"] - 300.0) < 0.5 for w in windows)
     starts = [datetime.fromisoformat(w["recorded_at"]).timestamp() for w in windows]
