@@ -21,6 +21,15 @@ machine the wall clock also measures the other jobs):
   fleet's sensor (a window of ``window_s`` every ``period_s``) it takes that times the
   duty cycle;
 - cold start (empty kernel cache: compilation) and warm start, to the first window.
+
+``--bounds`` measures instead how far multirate and a larger step can go with this tree's
+kernels (one process, the settings in turns, ``--chunks`` × ``CHUNK_S`` each, CPU µs per
+default step Δt of simulated time): the default; the vehicle and the track every 8th step
+(not a valid setting: the pinion's 1.43 kHz and the rails' 2.09 kHz modes leave their
+margins at ω·T 0.72 and 1.03; it bounds what the bearings' group costs at Δt when the rest
+is nearly amortised away; every 16th step the rails' mode passes Zhai's limit 2.0 and the
+run diverges); and the whole car at 2 steps per sample (Δt doubled, which the bearings'
+accuracy checks reject, ``docs/performance.md``).
 """
 
 from __future__ import annotations
@@ -275,6 +284,57 @@ def serve_chunks(scenario: str) -> None:
         print((time.process_time() - cpu0) / (CHUNK_S / sim.dt_s) * 1e6, flush=True)
 
 
+BOUND_SETTINGS = {
+    "default (vehicle every 2nd, track every 4th step)": ({}, 4),
+    "vehicle and track every 8th step": ({"vehicle_ratio": 8, "track_ratio": 8}, 4),
+    "2 steps per sample (dt doubled), default ratios": ({}, 2),
+}
+
+
+def bounds(scenario: str, chunks: int) -> None:
+    """``--bounds`` mode: CPU µs per default step Δt for each of ``BOUND_SETTINGS``, in turns
+    in this process (module docstring)."""
+    import dataclasses
+
+    import numpy as np
+
+    from simulator import Simulation, load_scenario
+
+    base = load_scenario(scenario)
+    sims = {}
+    for name, (ratios, steps_per_sample) in BOUND_SETTINGS.items():
+        sensor = dataclasses.replace(base.sensor, steps_per_sample=steps_per_sample)
+        sim = Simulation(dataclasses.replace(base, sensor=sensor), **ratios)
+        sim.advance(0.05)
+        sims[name] = sim
+    default_dt_s = next(iter(sims.values())).dt_s
+    per_step: dict[str, list[float]] = {name: [] for name in sims}
+    finite = dict.fromkeys(sims, True)
+    energy = dict.fromkeys(sims, 0.0)
+    samples = dict.fromkeys(sims, 0)
+    for _ in range(chunks):
+        for name, sim in sims.items():
+            cpu0 = time.process_time()
+            window = sim.advance(CHUNK_S)
+            per_step[name].append((time.process_time() - cpu0) / (CHUNK_S / default_dt_s) * 1e6)
+            acc = window.accel_vertical
+            finite[name] &= bool(np.isfinite(acc).all())
+            energy[name] += float(np.sum(acc**2))
+            samples[name] += acc.size
+    print(
+        f"{scenario}: how far multirate and a larger step go, {chunks} x {CHUNK_S:g} s in turns, "
+        f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores"
+    )
+    print(f"  {'setting':52s} {'µs per dt':>9s} {'real time':>9s} {'axlebox RMS':>12s}")
+    for name, values in per_step.items():
+        us = statistics.median(values)
+        rms = (energy[name] / samples[name]) ** 0.5 if finite[name] else float("nan")
+        print(f"  {name:52s} {us:9.2f} {default_dt_s * 1e6 / us:8.2f}x {rms:8.2f} m/s²")
+    print(
+        f"  2x real time needs {default_dt_s * 1e6 / 2:.2f} µs per dt = {default_dt_s * 1e6:.2f} µs"
+    )
+
+
 def interleaved(trees: dict[str, Path], caches: dict[str, Path], chunks: int) -> dict:
     """µs per step of each tree's kernel, ``chunks`` turns of ``CHUNK_S`` in alternation, one
     warm process per tree."""
@@ -359,6 +419,9 @@ def main() -> None:
     parser.add_argument("--window-s", type=float, default=1.0, help="fleet sensor window")
     parser.add_argument("--period-s", type=float, default=10.0, help="fleet sensor period")
     parser.add_argument("--chunks", type=int, default=20, help="turns of the interleaved run")
+    parser.add_argument(
+        "--bounds", action="store_true", help="only the multirate and step bounds (docstring)"
+    )
     parser.add_argument("--measure", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--serve", action="store_true", help=argparse.SUPPRESS)
     parser.add_argument("--tree", type=Path, help=argparse.SUPPRESS)
@@ -371,6 +434,9 @@ def main() -> None:
     if args.serve:
         sys.path.insert(0, str(args.tree))
         serve_chunks(SCENARIO)
+        return
+    if args.bounds:
+        bounds(SCENARIO, args.chunks)
         return
 
     with tempfile.TemporaryDirectory() as tmp:
